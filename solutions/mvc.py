@@ -51,7 +51,7 @@ def spherical_determinant(U):
     return np.einsum("...k,...k->...", U[..., 0, :], np.cross(U[..., 1, :], U[..., 2, :]))
 
 
-# Exercise 1.1: the angles a triangle subtends at the query point
+# Exercise 1.1 (2 points): the angles a triangle subtends at the query point
 def triangle_angles(U):
     """Angles subtended at the query point by the three edges of a triangle.
 
@@ -88,7 +88,7 @@ def triangle_angles(U):
     ### END SOLUTION
 
 
-# Exercise 1.2: one triangle's weights for a point off the triangle
+# Exercise 1.2 (4 points): one triangle's weights for a point off the triangle
 def triangle_weights(d, U, theta):
     """Unnormalised mean value weights of one triangle's corners (point off the triangle).
 
@@ -156,7 +156,7 @@ def triangle_weights(d, U, theta):
     ### END SOLUTION
 
 
-# Exercise 1.3: the weights of a point lying on the triangle
+# Exercise 1.3 (2 points): the weights of a point lying on the triangle
 def on_triangle_weights(d, theta):
     """Barycentric coordinates of a query point lying on a triangle.
 
@@ -190,7 +190,7 @@ def _vertex_incidence(F, m):
     return sp.csr_matrix((np.ones(3 * t), (np.arange(3 * t), F.ravel())), shape=(3 * t, m))
 
 
-# Exercise 1.4: assembling the coordinates of many points
+# Exercise 1.4 (8 points): assembling the coordinates of many points
 def mean_value_coordinates(P, V, F):
     """Mean value coordinates of query points with respect to a closed triangle cage.
 
@@ -277,7 +277,7 @@ def _mvc_chunk(P, V, F, S, vertex_tol):
 ### END SOLUTION
 
 
-# Exercise 1.5: deforming points with their coordinates
+# Exercise 1.5 (2 points): deforming points with their coordinates
 def deform(W, V_deformed):
     """Move points with the cage: each point goes to the same combination of the
     deformed cage vertices, ``f(p) = sum_i W[p, i] V_deformed[i]``.

@@ -1,0 +1,116 @@
+"""pytest plugin of the autograder.
+
+* ``--impl DIR`` chooses the implementation under test (default: the reference,
+  ``solutions/``). Tests reach it only through the ``impl`` fixture: ``impl.mvc`` is the
+  module ``DIR/mvc.py``. Keeping every test behind this fixture is what lets the grader
+  run a submission in a separate process without touching the tests.
+* ``@pytest.mark.exercise("1.2", points=1)`` makes a test graded.
+* ``--cagelab-report FILE`` writes the graded outcomes as JSON for ``cagelab check/grade``.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from cagelab.exercises import CHAPTER_MODULES, ROOT
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("cagelab")
+    group.addoption("--impl", default=None, metavar="DIR",
+                    help="implementation directory to test (default: solutions/)")
+    group.addoption("--cagelab-report", default=None, metavar="FILE",
+                    help="write graded test outcomes as JSON to FILE")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "exercise(id, points): graded test of an exercise")
+    config._cagelab_results = []
+
+
+class Implementation:
+    """The chapter modules of one directory, imported on first use (``impl.mvc``)."""
+
+    def __init__(self, directory):
+        self.directory = Path(directory).resolve()
+
+    def __getattr__(self, module):
+        if module not in CHAPTER_MODULES:
+            raise AttributeError(module)
+        path = self.directory / f"{module}.py"
+        if not path.exists():
+            pytest.fail(f"{module}.py not found in {self.directory}", pytrace=False)
+        if sys.path[:1] != [str(self.directory)]:
+            sys.path.insert(0, str(self.directory))
+        loaded = sys.modules.get(module)
+        if loaded is None or Path(getattr(loaded, "__file__", "")).resolve() != path:
+            sys.modules.pop(module, None)
+            loaded = importlib.import_module(module)
+        setattr(self, module, loaded)
+        return loaded
+
+    def __repr__(self):
+        return f"Implementation({str(self.directory)!r})"
+
+
+@pytest.fixture(scope="session")
+def impl(request):
+    """The implementation under test (``--impl DIR``, default the reference)."""
+    directory = request.config.getoption("--impl") or ROOT / "solutions"
+    return Implementation(directory)
+
+
+def _exercise(item):
+    mark = item.get_closest_marker("exercise")
+    if mark is None:
+        return None
+    ex = mark.args[0] if mark.args else mark.kwargs["id"]
+    points = mark.kwargs.get("points", mark.args[1] if len(mark.args) > 1 else 1)
+    return ex, points
+
+
+def _message(report):
+    """The failure's message, short: the exception line(s), not the traceback."""
+    crash = getattr(report.longrepr, "reprcrash", None)
+    if crash is not None:
+        return crash.message
+    return str(report.longrepr).strip().splitlines()[-1] if report.longrepr else ""
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    graded = _exercise(item)
+    if graded is None:
+        return
+    # One record per test: a failure in setup or call wins over the later phases.
+    if report.when == "setup" and report.passed:
+        return
+    if report.when == "teardown" and report.passed:
+        return
+    results = item.config._cagelab_results
+    if any(r["nodeid"] == item.nodeid for r in results):
+        return
+    ex, points = graded
+    results.append({
+        "nodeid": item.nodeid,
+        "name": item.name,
+        "exercise": ex,
+        "points": points,
+        "passed": bool(report.passed and not getattr(report, "wasxfail", False)),
+        "skipped": bool(report.skipped),
+        "message": "" if report.passed else _message(report),
+        "hidden": "hidden" in Path(str(item.fspath)).stem,
+        "doc": (item.function.__doc__ or "").strip().splitlines()[0] if getattr(item, "function", None) and item.function.__doc__ else "",
+    })
+
+
+def pytest_sessionfinish(session, exitstatus):
+    path = session.config.getoption("--cagelab-report")
+    if path:
+        Path(path).write_text(json.dumps(session.config._cagelab_results, indent=1))

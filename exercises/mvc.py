@@ -1,0 +1,232 @@
+# Generated from solutions/ by `cagelab sync`: do not edit by hand.
+# Fill in the stubs (search for NotImplementedError), then run `cagelab check`.
+"""Chapter 1: mean value coordinates for closed triangle cages.
+
+The closed form of Ju, Schaefer and Warren (2005). For a query point ``eta`` every cage
+triangle is projected onto the unit sphere around ``eta``; the weight of a cage vertex
+is the integral, over that spherical triangle, of the vertex's hat function divided by
+the distance to the cage. Summing the triangles and normalising gives coordinates that
+
+* sum to one and reproduce linear functions, inside and outside the cage,
+* interpolate the hat functions on the cage (barycentric coordinates on each face),
+* are smooth away from the cage, but can be negative inside a non-convex cage.
+
+Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles (the orientation does
+not matter for MVC), ``P`` (n, 3) query points. Arrays of one triangle's corners put the
+corner on the last-but-one axis: ``U[..., i, :]`` is the unit vector towards corner ``i``.
+Corner indices are cyclic: ``i + 1`` and ``i - 1`` are taken mod 3.
+
+Library calls you may not use in these exercises: ``igl.mean_value_coordinates`` or any
+other ready-made MVC implementation.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from cagelab.validate import as_cage, as_points, cage_scale, CageError
+
+# Cyclic neighbours of corner i: NEXT[i] = i + 1, PREV[i] = i - 1 (mod 3).
+NEXT = np.array([1, 2, 0])
+PREV = np.array([2, 0, 1])
+
+#: Thresholds of the degenerate cases. The angles are dimensionless; the vertex
+#: tolerance is relative to the cage's bounding-box diagonal.
+ON_TRIANGLE_EPS = 1e-12
+IN_PLANE_EPS = 1e-15
+ON_VERTEX_EPS = 1e-12
+
+#: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
+#: a pair) whatever the number of points.
+PAIRS_PER_CHUNK = 1 << 17
+
+
+def _norm(X):
+    """Euclidean norm along the last axis: (..., 3) -> (...)."""
+    return np.sqrt(np.einsum("...k,...k->...", X, X))
+
+
+def spherical_determinant(U):
+    """``det[u_0, u_1, u_2] = u_0 . (u_1 x u_2)`` for U (..., 3, 3) -> (...): positive when the
+    query point sees the triangle's front (its corners counter-clockwise seen from
+    outside, the point inside), zero when the point is in the triangle's plane."""
+    return np.einsum("...k,...k->...", U[..., 0, :], np.cross(U[..., 1, :], U[..., 2, :]))
+
+
+# Exercise 1.1 (2 points): the angles a triangle subtends at the query point
+def triangle_angles(U):
+    """Angles subtended at the query point by the three edges of a triangle.
+
+    ``theta[..., i]`` is the angle between the directions towards corners ``i + 1`` and
+    ``i - 1``: the length of the arc opposite corner ``i`` of the spherical triangle.
+    In the lecture, ``theta_i = 2 asin(l_i / 2)`` with the chord ``l_i = |u_{i+1} - u_{i-1}|``.
+
+    Parameters
+    ----------
+    U : (..., 3, 3) float64
+        Unit vectors from the query point towards the triangle's corners
+        (axis -2: corner, axis -1: x, y, z).
+
+    Returns
+    -------
+    theta : (..., 3) float64
+        Angles in [0, pi].
+
+    Examples
+    --------
+    >>> U = np.eye(3)[None]          # corners along the three axes
+    >>> np.allclose(triangle_angles(U), np.pi / 2)
+    True
+
+    Hint: ``asin`` is badly conditioned near 1, so ``2 asin(l/2)`` loses half the digits
+    when an edge is seen under nearly 180 degrees. With ``l = |a - b| = 2 sin(theta/2)``
+    and ``|a + b| = 2 cos(theta/2)``, ``theta = 2 atan2(|a - b|, |a + b|)`` is accurate
+    everywhere.
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 1.1 (triangle_angles): the angles a triangle subtends at the query point")
+
+
+# Exercise 1.2 (4 points): one triangle's weights for a point off the triangle
+def triangle_weights(d, U, theta):
+    """Unnormalised mean value weights of one triangle's corners (point off the triangle).
+
+    Ju et al. give, for corner ``i``,
+    ``w_i = (theta_i - c_{i+1} theta_{i-1} - c_{i-1} theta_{i+1}) / (d_i sin(theta_{i+1}) s_{i-1})``
+    with ``h = (theta_0 + theta_1 + theta_2) / 2``,
+    ``c_i = 2 sin(h) sin(h - theta_i) / (sin(theta_{i+1}) sin(theta_{i-1})) - 1`` and
+    ``s_i = sign(det[u_0, u_1, u_2]) sqrt(1 - c_i^2)``. ``c_i`` and ``s_i`` are the cosine
+    and the (signed) sine of the spherical triangle's angle at corner ``i``.
+
+    When the query point lies in the triangle's plane but outside it, the spherical
+    triangle is flat and contributes nothing: return zeros for that triangle (detect it
+    by a vanishing determinant ``|det[u_0, u_1, u_2]| <= IN_PLANE_EPS``). The caller handles
+    points on the triangle and on its corners.
+
+    Parameters
+    ----------
+    d : (..., 3) float64
+        Distances from the query point to the corners (all > 0).
+    U : (..., 3, 3) float64
+        Unit vectors from the query point to the corners.
+    theta : (..., 3) float64
+        The angles of :func:`triangle_angles`.
+
+    Returns
+    -------
+    w : (..., 3) float64
+        Weights of the three corners; they carry the sign of ``det[u_0, u_1, u_2]``, so a
+        triangle seen from its back counts negatively.
+
+    Hint (exercise 1.6, a challenge): close to the triangle's plane, ``c_i`` tends to
+    +-1 and the numerator to zero, and the formula above loses up to half of the digits
+    (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
+    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` by the spherical law of
+    cosines, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
+    ``theta_{i+1} + theta_{i-1} - theta_i`` from ``sin(h - theta_i) = sin(theta_{i+1})
+    sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 1.2 (triangle_weights): one triangle's weights for a point off the triangle")
+
+
+# Exercise 1.3 (2 points): the weights of a point lying on the triangle
+def on_triangle_weights(d, theta):
+    """Barycentric coordinates of a query point lying on a triangle.
+
+    On the triangle the spherical triangle is a hemisphere and the general formula
+    breaks down; the weights become the 2D barycentric coordinates,
+    ``w_i = sin(theta_i) d_{i-1} d_{i+1}``, normalised to sum to one.
+
+    Parameters
+    ----------
+    d : (..., 3) float64
+        Distances from the point to the corners.
+    theta : (..., 3) float64
+        The angles of :func:`triangle_angles`.
+
+    Returns
+    -------
+    b : (..., 3) float64
+        Barycentric coordinates (non-negative, summing to one).
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 1.3 (on_triangle_weights): the weights of a point lying on the triangle")
+
+
+def _vertex_incidence(F, m):
+    """Sparse (3t, m) matrix that adds the weight of corner k of triangle j, stored at
+    row 3 j + k, to the cage vertex F[j, k]."""
+    t = len(F)
+    return sp.csr_matrix((np.ones(3 * t), (np.arange(3 * t), F.ravel())), shape=(3 * t, m))
+
+
+# Exercise 1.4 (8 points): assembling the coordinates of many points
+def mean_value_coordinates(P, V, F):
+    """Mean value coordinates of query points with respect to a closed triangle cage.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, anywhere in space (inside, outside or on the cage).
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+
+    Returns
+    -------
+    W : (n, m) float64
+        ``W[p, i]`` is the coordinate of point ``p`` for cage vertex ``i``; each row sums
+        to one and ``W @ V`` reproduces ``P``.
+
+    Raises
+    ------
+    CageError
+        For a cage that is open, non-manifold, inconsistently oriented or degenerate, and
+        for arrays of the wrong shape or dtype or holding NaN.
+
+    Examples
+    --------
+    >>> from cagelab import box_cage
+    >>> V, F = box_cage()
+    >>> W = mean_value_coordinates([[0.2, 0.3, 0.4]], V, F)
+    >>> np.allclose(W @ V, [[0.2, 0.3, 0.4]])
+    True
+
+    Hints: treat, per point, three cases in this order: on a cage vertex (the unit row
+    ``e_i``), on a cage triangle (:func:`on_triangle_weights`, detected by a vanishing
+    determinant and ``pi - h < ON_TRIANGLE_EPS``), and everywhere else (:func:`triangle_weights` summed per
+    vertex, then normalised). Process the points in chunks so that memory stays bounded.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 1.4 (mean_value_coordinates): assembling the coordinates of many points")
+
+
+
+
+# Exercise 1.5 (2 points): deforming points with their coordinates
+def deform(W, V_deformed):
+    """Move points with the cage: each point goes to the same combination of the
+    deformed cage vertices, ``f(p) = sum_i W[p, i] V_deformed[i]``.
+
+    Parameters
+    ----------
+    W : (n, m) float64
+        Coordinates of n points with respect to a cage of m vertices.
+    V_deformed : (m, 3) array_like
+        The cage's vertices after the edit (same triangles).
+
+    Returns
+    -------
+    P_deformed : (n, 3) float64
+    """
+    W = np.asarray(W, dtype=np.float64)
+    V_deformed = as_points(V_deformed, name="V_deformed")
+    if W.ndim != 2 or W.shape[1] != len(V_deformed):
+        raise CageError(f"W has shape {W.shape} but the deformed cage has {len(V_deformed)} "
+                        "vertices: W must be (n, m) for a cage of m vertices.")
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 1.5 (deform): deforming points with their coordinates")
