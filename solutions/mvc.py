@@ -117,24 +117,31 @@ def triangle_weights(d, U, theta):
     -------
     w : (..., 3) float64
         Weights of the three corners; they carry the sign of ``det[u_0, u_1, u_2]``, so a
-        triangle seen from its back counts negatively.
+        triangle seen from its back counts negatively. ``w_i`` is twice the integral of
+        ``Gamma_i(x) / |x - eta|`` over the spherical triangle (the constant cancels when
+        the coordinates are normalised).
 
-    Hint (exercise 1.6, a challenge): close to the triangle's plane, ``c_i`` tends to
-    +-1 and the numerator to zero, and the formula above loses up to half of the digits
-    (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
-    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` by the spherical law of
-    cosines, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
+    Hint (a challenge, worth one point of exercise 1.4): close to the triangle's plane,
+    ``c_i`` tends to +-1 and the numerator to zero, and the formula above loses up to half
+    of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
+    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` from the normals of the sides'
+    great circles, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
     ``theta_{i+1} + theta_{i-1} - theta_i`` from ``sin(h - theta_i) = sin(theta_{i+1})
     sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
     """
     ### BEGIN SOLUTION
-    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    sin_t = np.sin(theta)
     det = spherical_determinant(U)
     flat = np.abs(det) <= IN_PLANE_EPS                   # in the plane, outside: skip
     det = np.where(flat, 1.0, det)[..., None]            # (placeholder, masked below)
     q = sin_t[..., NEXT] * sin_t[..., PREV]              # sines of the corner's two sides
+    # n_k = u_{k+1} x u_{k-1} is normal to the great circle of side k. The corner angle A_i
+    # lies between the sides i+1 and i-1: cos A_i = -n_{i+1} . n_{i-1} / q_i. (The same
+    # value as the cosine law, cos(theta_i) - cos(theta_{i+1}) cos(theta_{i-1}), without its
+    # cancellation for small triangles, i.e. far from the cage.)
+    n = np.cross(U[..., NEXT, :], U[..., PREV, :])
     with np.errstate(divide="ignore", invalid="ignore"):
-        c = (cos_t - cos_t[..., NEXT] * cos_t[..., PREV]) / q   # cosine law
+        c = -np.einsum("...k,...k->...", n[..., NEXT, :], n[..., PREV, :]) / q
         s = det / q                                             # sine law, signed
         sigma = np.where(c < 0, -1.0, 1.0)
         g = s * s / (1.0 + np.abs(c))                           # 1 - |c|, no cancellation
@@ -190,7 +197,7 @@ def _vertex_incidence(F, m):
     return sp.csr_matrix((np.ones(3 * t), (np.arange(3 * t), F.ravel())), shape=(3 * t, m))
 
 
-# Exercise 1.4 (8 points): assembling the coordinates of many points
+# Exercise 1.4 (10 points): assembling the coordinates of many points
 def mean_value_coordinates(P, V, F):
     """Mean value coordinates of query points with respect to a closed triangle cage.
 
