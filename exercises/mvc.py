@@ -116,13 +116,15 @@ def triangle_weights(d, U, theta):
     -------
     w : (..., 3) float64
         Weights of the three corners; they carry the sign of ``det[u_0, u_1, u_2]``, so a
-        triangle seen from its back counts negatively.
+        triangle seen from its back counts negatively. ``w_i`` is twice the integral of
+        ``Gamma_i(x) / |x - eta|`` over the spherical triangle (the constant cancels when
+        the coordinates are normalised).
 
-    Hint (exercise 1.6, a challenge): close to the triangle's plane, ``c_i`` tends to
-    +-1 and the numerator to zero, and the formula above loses up to half of the digits
-    (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
-    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` by the spherical law of
-    cosines, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
+    Hint (a challenge, worth one point of exercise 1.4): close to the triangle's plane,
+    ``c_i`` tends to +-1 and the numerator to zero, and the formula above loses up to half
+    of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
+    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` from the normals of the sides'
+    great circles, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
     ``theta_{i+1} + theta_{i-1} - theta_i`` from ``sin(h - theta_i) = sin(theta_{i+1})
     sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
     """
@@ -161,7 +163,7 @@ def _vertex_incidence(F, m):
     return sp.csr_matrix((np.ones(3 * t), (np.arange(3 * t), F.ravel())), shape=(3 * t, m))
 
 
-# Exercise 1.4 (8 points): assembling the coordinates of many points
+# Exercise 1.4 (10 points): assembling the coordinates of many points
 def mean_value_coordinates(P, V, F):
     """Mean value coordinates of query points with respect to a closed triangle cage.
 

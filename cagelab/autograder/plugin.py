@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -59,8 +60,11 @@ class Implementation:
 
 @pytest.fixture(scope="session")
 def impl(request):
-    """The implementation under test (``--impl DIR``, default the reference)."""
-    directory = request.config.getoption("--impl") or ROOT / "solutions"
+    """The implementation under test (``--impl DIR``, default the reference, or exercises/
+    in a student's copy)."""
+    directory = request.config.getoption("--impl")
+    if directory is None:       # the reference; a student's copy of the course has none
+        directory = ROOT / "solutions" if (ROOT / "solutions").is_dir() else ROOT / "exercises"
     return Implementation(directory)
 
 
@@ -77,7 +81,8 @@ def _message(report):
     """The failure's message, short: the exception line(s), not the traceback."""
     crash = getattr(report.longrepr, "reprcrash", None)
     if crash is not None:
-        return crash.message
+        # "PropertyFailure: partition of unity fails ..." -> the sentence only
+        return re.sub(r"^[\w.]*PropertyFailure: ", "", crash.message)
     return str(report.longrepr).strip().splitlines()[-1] if report.longrepr else ""
 
 

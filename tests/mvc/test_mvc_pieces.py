@@ -24,6 +24,12 @@ def triangle_view(eta, corners):
     return d, E / d[..., None]
 
 
+def angles(U):
+    """The test's own theta (..., 3), so that exercises 1.2 and 1.3 are graded on their own."""
+    a, b = U[..., [1, 2, 0], :], U[..., [2, 0, 1], :]
+    return 2 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
+
+
 # ---------------------------------------------------------------- Exercise 1.1: angles
 
 @ex("1.1", points=1)
@@ -69,7 +75,7 @@ def _off_triangle_points(corners, n, seed):
     return P[np.abs(dist) > 0.3][:n]
 
 
-@ex("1.2", points=2)
+@ex("1.2", points=1)
 @pytest.mark.parametrize("k", range(len(TRIANGLES)))
 def test_triangle_weights_match_quadrature(impl, k):
     """w_i is twice the integral of Gamma_i / |x - eta| over the spherical triangle
@@ -79,7 +85,7 @@ def test_triangle_weights_match_quadrature(impl, k):
     got, want = [], []
     for eta in P:
         d, U = triangle_view(eta, corners)
-        theta = call(impl.mvc.triangle_angles, U)
+        theta = angles(U)
         got.append(call(impl.mvc.triangle_weights, d, U, theta)[0])
         want.append(2 * triangle_weight_integrals(eta, corners))
     got, want = np.array(got), np.array(want)
@@ -100,7 +106,7 @@ def test_triangle_weights_sign(impl):
         E = corners[None] - Q[:, None]
         d = np.linalg.norm(E, axis=-1)
         U = E / d[..., None]
-        w.append(call(impl.mvc.triangle_weights, d, U, call(impl.mvc.triangle_angles, U)))
+        w.append(call(impl.mvc.triangle_weights, d, U, angles(U)))
     scale = np.abs(w[0]).max(axis=1, keepdims=True)
     check_close("w(mirrored point) = -w(point)", w[1] / scale, -w[0] / scale, 1e-12, points=P,
                 hint="the weights carry the sign of det[u_0, u_1, u_2]")
@@ -115,7 +121,7 @@ def test_triangle_weights_zero_in_plane(impl):
     E = corners[None] - P[:, None]
     d = np.linalg.norm(E, axis=-1)
     U = E / d[..., None]
-    w = call(impl.mvc.triangle_weights, d, U, call(impl.mvc.triangle_angles, U))
+    w = call(impl.mvc.triangle_weights, d, U, angles(U))
     check_close("weights of a point in the plane, outside the triangle", w, 0.0, 0.0, points=P,
                 hint="skip the triangle when det[u_0, u_1, u_2] vanishes")
 
@@ -132,7 +138,7 @@ def test_on_triangle_barycentric(impl):
     E = corners[None] - P[:, None]
     d = np.linalg.norm(E, axis=-1)
     U = E / d[..., None]
-    theta = call(impl.mvc.triangle_angles, U)
+    theta = angles(U)
     b = call(impl.mvc.on_triangle_weights, d, theta)
     check_close("on-triangle weights = barycentric coordinates", b, B, 1e-13, points=P,
                 hint="w_i = sin(theta_i) d_{i-1} d_{i+1}: distances, not chords")
@@ -147,7 +153,7 @@ def test_on_triangle_edge(impl):
     E = corners[None] - P[:, None]
     d = np.linalg.norm(E, axis=-1)
     U = E / d[..., None]
-    b = call(impl.mvc.on_triangle_weights, d, call(impl.mvc.triangle_angles, U))
+    b = call(impl.mvc.on_triangle_weights, d, angles(U))
     check_close("on-edge weights", b, np.stack([0 * s, 1 - s, s], 1), 1e-13, points=P)
 
 

@@ -147,9 +147,13 @@ def _hard_points(V, F):
     toward /= np.linalg.norm(toward, axis=1, keepdims=True)
     for delta in [1e-3, 1e-6]:
         P.append(mid + delta * s * toward)                    # near an edge, inside
-    D = rng.normal(size=(10, 3))
-    P.append(V.mean(0) + 3 * s * D / np.linalg.norm(D, axis=1, keepdims=True))   # 3 sizes away
     return np.vstack(P)
+
+
+def _far_points(V, n=20, distance=3.0):
+    """Points ``distance`` cage sizes away from the cage's centre, in random directions."""
+    D = np.random.default_rng(10).normal(size=(n, 3))
+    return V.mean(0) + distance * size(V) * D / np.linalg.norm(D, axis=1, keepdims=True)
 
 
 def _in_plane_outside_points(V, F):
@@ -164,13 +168,19 @@ def _in_plane_outside_points(V, F):
 @ex("1.4", points=0.5)
 def test_hard_points(impl):
     """Near faces (1e-4 to 1e-13 of the size, both sides), near edges, in a face's plane
-    outside it, and far away: finite, partition of unity and linear reproduction (1e-10)."""
+    outside it: finite, partition of unity and linear reproduction (1e-10); three cage sizes
+    away: linear reproduction to 1e-8."""
     def test(name, V, F):
         P = np.vstack([_hard_points(V, F), _in_plane_outside_points(V, F)])
         W = mvc(impl, P, V, F)
         check_close("partition of unity at hard points", W.sum(axis=1), 1.0, TOL, points=P)
         scale = np.maximum(size(V), np.linalg.norm(P - V.mean(0), axis=1, keepdims=True))
         check_close("linear reproduction at hard points", (W @ V) / scale, P / scale, TOL, points=P)
+        # Far away the coordinates cancel (a closed surface seen from outside) and each
+        # small spherical triangle costs digits: the chapter states the measured 1e-8.
+        P = _far_points(V)
+        W = mvc(impl, P, V, F)
+        check_close("linear reproduction 3 cage sizes away", (W @ V) / (3 * size(V)), P / (3 * size(V)), 1e-8, points=P)
     each_cage(test)
 
 

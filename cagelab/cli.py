@@ -1,0 +1,115 @@
+"""``cagelab``: the course's command line.
+
+    cagelab sync [--check]          regenerate exercises/ from solutions/
+    cagelab check [DIR]             a student's feedback: points per exercise, what to fix
+    cagelab grade DIR... [--out D]  an instructor's grading: results.json per submission + gradebook.csv
+    cagelab release OUT             the student version of the course
+    cagelab slides [--out D]        build the lecture decks to HTML slides
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from cagelab.exercises import ROOT
+
+
+def _sync(args):
+    from cagelab.exercises import out_of_date, sync
+    if args.check:
+        stale = out_of_date()
+        for p in stale:
+            print(f"out of date: {p.relative_to(ROOT)}")
+        if stale:
+            print("run `cagelab sync` and commit exercises/")
+            return 1
+        print("exercises/ is up to date")
+        return 0
+    written = sync()
+    for p in written:
+        print(f"wrote {p.relative_to(ROOT)}")
+    print(f"exercises/ is up to date ({len(written)} file(s) written)")
+    return 0
+
+
+def _check(args):
+    from cagelab.autograder.run import format_table, run_tests, score
+    directory = Path(args.directory or ROOT / "exercises")
+    chapters = [args.chapter] if args.chapter else None
+    results = run_tests(directory, chapters=chapters, hidden=False)
+    if not results:
+        print(f"no chapter module with tests found in {directory}")
+        return 1
+    print(f"Checking {directory} (visible tests; grading adds hidden ones)\n")
+    print(format_table(score(results)))
+    return 0 if all(r["passed"] for r in results) else 1
+
+
+def _grade(args):
+    from cagelab.autograder.run import (find_submissions, gradescope_results, run_tests, score,
+                                        write_gradebook)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    graded = {}
+    for name, directory in find_submissions(args.submissions).items():
+        results = run_tests(directory, hidden=not args.no_hidden)
+        (out / name).mkdir(exist_ok=True)
+        payload = gradescope_results(results)
+        (out / name / "results.json").write_text(json.dumps(payload, indent=1))
+        graded[name] = score(results)
+        print(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> {out / name / 'results.json'}")
+    write_gradebook(out / "gradebook.csv", graded)
+    print(f"gradebook: {out / 'gradebook.csv'}")
+    return 0
+
+
+def _release(args):
+    from cagelab.release import release
+    files = release(args.out)
+    print(f"student version written to {args.out} ({len(files)} files; no solutions/, no hidden tests)")
+    return 0
+
+
+def _slides(args):
+    from cagelab.slides import build_all
+    written = build_all(ROOT / "lectures", Path(args.out))
+    for p in written:
+        print(f"wrote {p}")
+    return 0
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="cagelab", description="Tooling of the cage-deformation course.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("sync", help="regenerate exercises/ from solutions/ (the one-source rule)")
+    p.add_argument("--check", action="store_true", help="only report whether exercises/ is up to date")
+    p.set_defaults(run=_sync)
+
+    p = sub.add_parser("check", help="run the autograder's visible tests on your exercises")
+    p.add_argument("directory", nargs="?", help="implementation directory (default: exercises/)")
+    p.add_argument("--chapter", help="only this chapter module (e.g. mvc)")
+    p.set_defaults(run=_check)
+
+    p = sub.add_parser("grade", help="grade submissions: Gradescope results.json each, and a gradebook")
+    p.add_argument("submissions", nargs="+", help="submission directories, or folders of them")
+    p.add_argument("--out", default="grades", help="output directory (default: grades/)")
+    p.add_argument("--no-hidden", action="store_true", help="leave the hidden tests out")
+    p.set_defaults(run=_grade)
+
+    p = sub.add_parser("release", help="write the student version of the course")
+    p.add_argument("out", help="a new directory")
+    p.set_defaults(run=_release)
+
+    p = sub.add_parser("slides", help="build the lecture decks (lectures/*.md) to HTML slides")
+    p.add_argument("--out", default=str(ROOT / "_build" / "html" / "lectures"))
+    p.set_defaults(run=_slides)
+
+    args = parser.parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

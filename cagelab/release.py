@@ -1,0 +1,71 @@
+"""The student version of the course: no solutions/, no hidden tests, no tests of the
+course tooling, and notebooks without the cells tagged ``solution``."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import nbformat
+
+from cagelab.exercises import ROOT, out_of_date
+
+__all__ = ["release"]
+
+#: Paths (relative to the course root) that never reach students.
+EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci"}
+EXCLUDED_GLOBS = ["tests/**/*_hidden.py"]
+SOLUTION_TAG = "solution"
+
+
+def _tracked_files(root):
+    """Files git tracks (falls back to every file when ``root`` is not a checkout)."""
+    try:
+        out = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout
+        return [root / line for line in out.splitlines() if line]
+    except (subprocess.CalledProcessError, FileNotFoundError):
+        return [p for p in root.rglob("*") if p.is_file()]
+
+
+def _excluded(rel):
+    parts = rel.as_posix()
+    if any(parts == d or parts.startswith(d + "/") for d in EXCLUDED_DIRS):
+        return True
+    return any(rel.match(g) or Path(parts).match(g.replace("**/", "")) for g in EXCLUDED_GLOBS)
+
+
+def strip_solution_cells(path):
+    """Rewrite a notebook without its cells tagged ``solution``; return how many went."""
+    nb = nbformat.read(path, as_version=4)
+    keep = [c for c in nb.cells if SOLUTION_TAG not in c.get("metadata", {}).get("tags", [])]
+    removed = len(nb.cells) - len(keep)
+    nb.cells = keep
+    nbformat.write(nb, path)
+    return removed
+
+
+def release(out, root=ROOT):
+    """Write the student version of the course into ``out`` (which must not exist).
+
+    Returns the list of files written (relative paths).
+    """
+    root, out = Path(root), Path(out)
+    if out.exists():
+        raise FileExistsError(f"{out} exists: choose a new directory for the release")
+    stale = out_of_date()
+    if stale:
+        raise RuntimeError(f"exercises/ is out of date ({', '.join(p.name for p in stale)}): run `cagelab sync`")
+    written = []
+    for src in _tracked_files(root):
+        if not src.exists():
+            continue
+        rel = src.relative_to(root)
+        if _excluded(rel):
+            continue
+        dst = out / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src, dst)
+        if dst.suffix == ".ipynb":
+            strip_solution_cells(dst)
+        written.append(rel)
+    return written
