@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["box_cage", "grid_box_cage", "l_cage", "notched_box_cage", "tetrahedron_cage"]
+__all__ = ["box_cage", "grid_box_cage", "icosphere_cage", "icosphere_inradius", "l_cage",
+           "notched_box_cage", "tetrahedron_cage"]
 
 
 def _quad_grid(nu, nv):
@@ -124,3 +125,73 @@ def notched_box_cage():
     notch, non-convex with a reflex edge on each side of the notch."""
     cells = [(i, j, 0) for i in range(3) for j in range(3) if (i, j) != (1, 2)]
     return _union_of_cells(cells)
+
+
+def _icosahedron():
+    """The regular icosahedron on the unit sphere: 12 vertices, 20 outward triangles."""
+    g = (1.0 + 5.0 ** 0.5) / 2.0
+    V = np.array([[-1, g, 0], [1, g, 0], [-1, -g, 0], [1, -g, 0],
+                  [0, -1, g], [0, 1, g], [0, -1, -g], [0, 1, -g],
+                  [g, 0, -1], [g, 0, 1], [-g, 0, -1], [-g, 0, 1]], dtype=np.float64)
+    F = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+                  [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+                  [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+                  [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], dtype=np.int64)
+    return V / np.linalg.norm(V, axis=1, keepdims=True), F
+
+
+def icosphere_cage(subdivisions=1, radius=1.0, center=(0.0, 0.0, 0.0)):
+    """A convex cage close to a sphere: the icosahedron, each triangle split into four
+    ``subdivisions`` times, the new vertices pushed onto the sphere.
+
+    Parameters
+    ----------
+    subdivisions : int
+        0 gives the icosahedron (20 triangles); each level multiplies the triangle count by 4
+        (3 gives 1280 triangles, the benchmark cage).
+    radius : float
+        Radius of the sphere through the vertices. The faces lie inside that sphere: the
+        cage contains the ball of radius ``radius * icosphere_inradius(subdivisions)``.
+    center : 3 floats
+        Centre of the sphere.
+
+    Returns
+    -------
+    V : (10 4**s + 2, 3) float64, F : (20 4**s, 3) int64.
+
+    Examples
+    --------
+    >>> V, F = icosphere_cage(3)
+    >>> V.shape, F.shape
+    ((642, 3), (1280, 3))
+    """
+    V, F = _icosahedron()
+    points = list(V)
+    for _ in range(int(subdivisions)):
+        midpoint = {}
+
+        def mid(i, j):
+            key = (min(i, j), max(i, j))
+            if key not in midpoint:
+                p = points[i] + points[j]
+                points.append(p / np.linalg.norm(p))
+                midpoint[key] = len(points) - 1
+            return midpoint[key]
+
+        new = []
+        for a, b, c in F.tolist():
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            new += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+        F = np.array(new, dtype=np.int64)
+    V = np.array(points) * float(radius) + np.asarray(center, dtype=np.float64)
+    return V, F
+
+
+def icosphere_inradius(subdivisions=1):
+    """Distance from the centre to the nearest face plane of ``icosphere_cage(subdivisions)``
+    (radius 1): scale a sphere cage by ``r / icosphere_inradius(s)`` to enclose a ball of
+    radius ``r``."""
+    V, F = icosphere_cage(subdivisions)
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    n = np.cross(B - A, C - A)
+    return float((np.einsum("ij,ij->i", A, n) / np.linalg.norm(n, axis=1)).min())

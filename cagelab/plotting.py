@@ -1,0 +1,204 @@
+"""Pictures of meshes, cages and weight fields with pyvista.
+
+Each function returns a ``pyvista.Plotter``: call ``pl.show()`` in a notebook, or pass
+``screenshot="file.png"`` to save an image. Without a display (CI, the book build) or with
+``pyvista.OFF_SCREEN = True`` the plotter renders off-screen.
+
+In notebooks, ``set_backend("static")`` (the default, used by the book) shows still images
+and ``set_backend("trame")`` interactive views in a live Jupyter session.
+
+Examples
+--------
+>>> from cagelab.meshes import load_mesh, load_cage
+>>> pl = plot_cage(*load_mesh("ant"), *load_cage("ant"), screenshot="ant.png")  # doctest: +SKIP
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+__all__ = ["set_backend", "to_polydata", "plot_cage", "plot_weights", "plot_side_by_side"]
+
+WINDOW_SIZE = (800, 600)
+MESH_COLOR = "#d9c8a9"
+CAGE_COLOR = "#1f4e9c"
+
+_backend = "static"
+
+
+def set_backend(name="static"):
+    """Choose how ``pl.show()`` displays in Jupyter: "static" (images) or "trame"
+    (interactive, needs the trame packages; falls back to "static" with a message).
+
+    Returns
+    -------
+    name : str, the backend in use.
+    """
+    global _backend
+    import pyvista as pv
+
+    if name not in ("static", "trame"):
+        raise ValueError(f"backend must be 'static' or 'trame', got {name!r}.")
+    if name == "trame":
+        try:
+            import trame  # noqa: F401
+            import trame_vtk  # noqa: F401
+        except ImportError:
+            print("cagelab.plotting: trame is not installed, using static images "
+                  "(pip install 'pyvista[jupyter]' for interactive views).", file=sys.stderr)
+            name = "static"
+    try:
+        pv.set_jupyter_backend(name)
+    except Exception as exc:                       # e.g. outside Jupyter, or trame broken
+        if name != "static":
+            print(f"cagelab.plotting: {exc}; using static images.", file=sys.stderr)
+            name = "static"
+            pv.set_jupyter_backend(name)
+    _backend = name
+    return name
+
+
+def _headless():
+    """True when nothing can open a window: no X or Wayland display on Linux."""
+    return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                     or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _plotter(shape=(1, 1), window_size=WINDOW_SIZE, off_screen=None):
+    import pyvista as pv
+
+    if off_screen is None:
+        off_screen = bool(pv.OFF_SCREEN) or _headless()
+    return pv.Plotter(shape=shape, window_size=list(window_size), off_screen=off_screen)
+
+
+def _finish(pl, screenshot):
+    if screenshot is not None:
+        pl.screenshot(os.fspath(screenshot))
+    return pl
+
+
+def to_polydata(V, F):
+    """The triangle mesh ``(V, F)`` (V (m, 3), F (t, 3) int) as a ``pyvista.PolyData``."""
+    import pyvista as pv
+
+    F = np.asarray(F, dtype=np.int64)
+    cells = np.hstack([np.full((len(F), 1), 3, dtype=np.int64), F]).ravel()
+    return pv.PolyData(np.asarray(V, dtype=np.float64), cells)
+
+
+def _add_cage(pl, V_cage, F_cage, color=CAGE_COLOR, vertices=True):
+    cage = to_polydata(V_cage, F_cage)
+    pl.add_mesh(cage, style="wireframe", color=color, line_width=2)
+    if vertices:
+        pl.add_points(np.asarray(V_cage, float), color=color, point_size=8,
+                      render_points_as_spheres=True)
+
+
+def plot_cage(V_mesh, F_mesh, V_cage, F_cage, title=None, mesh_color=MESH_COLOR,
+              cage_color=CAGE_COLOR, screenshot=None, window_size=WINDOW_SIZE, off_screen=None):
+    """A mesh (shaded) inside its cage (wireframe and vertices).
+
+    Parameters
+    ----------
+    V_mesh : (n, 3) float, F_mesh : (s, 3) int
+        The shape.
+    V_cage : (m, 3) float, F_cage : (t, 3) int
+        The cage.
+    title : str, optional
+    screenshot : path, optional
+        Save the picture there.
+    window_size : (width, height)
+    off_screen : bool, optional
+        Default: off-screen when there is no display or ``pyvista.OFF_SCREEN`` is set.
+
+    Returns
+    -------
+    pl : pyvista.Plotter
+    """
+    pl = _plotter(window_size=window_size, off_screen=off_screen)
+    pl.add_mesh(to_polydata(V_mesh, F_mesh), color=mesh_color, smooth_shading=False)
+    _add_cage(pl, V_cage, F_cage, cage_color)
+    if title:
+        pl.add_text(title, font_size=12)
+    return _finish(pl, screenshot)
+
+
+def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, cmap="RdBu_r",
+                 title=None, screenshot=None, window_size=WINDOW_SIZE, off_screen=None):
+    """A scalar field on a mesh, coloured by a diverging map centred at 0 (so negative
+    weights stand out), with the cage and one highlighted cage vertex if given.
+
+    Parameters
+    ----------
+    V : (n, 3) float, F : (s, 3) int
+        The mesh that carries the values.
+    values : (n,) float, or (n, m) float
+        One value per mesh vertex; a weight matrix (n, m) is allowed together with
+        ``highlight_vertex``, whose column is shown.
+    V_cage : (m, 3) float, F_cage : (t, 3) int, optional
+        Drawn as a wireframe.
+    highlight_vertex : int, optional
+        Cage vertex to mark (for example the one whose weight is shown).
+    cmap : str
+        A diverging matplotlib colormap.
+
+    Returns
+    -------
+    pl : pyvista.Plotter
+    """
+    values = np.asarray(values, dtype=np.float64)
+    if values.ndim == 2:
+        if highlight_vertex is None:
+            raise ValueError("values is a (n, m) matrix: give highlight_vertex to pick a column.")
+        values = values[:, highlight_vertex]
+    if values.shape != (len(V),):
+        raise ValueError(f"values must have one entry per mesh vertex ({len(V)}), got {values.shape}.")
+    limit = float(np.abs(values).max()) or 1.0
+    pl = _plotter(window_size=window_size, off_screen=off_screen)
+    mesh = to_polydata(V, F)
+    mesh.point_data["weight"] = values
+    pl.add_mesh(mesh, scalars="weight", cmap=cmap, clim=[-limit, limit],
+                scalar_bar_args={"title": "weight"})
+    if V_cage is not None and F_cage is not None:
+        _add_cage(pl, V_cage, F_cage, color="#444444", vertices=False)
+    if highlight_vertex is not None and V_cage is not None:
+        pl.add_points(np.asarray(V_cage, float)[[highlight_vertex]], color="gold",
+                      point_size=16, render_points_as_spheres=True)
+    if title:
+        pl.add_text(title, font_size=12)
+    return _finish(pl, screenshot)
+
+
+def plot_side_by_side(panels, link_views=True, mesh_color=MESH_COLOR, cage_color=CAGE_COLOR,
+                      screenshot=None, window_size=None, off_screen=None):
+    """Several meshes with their cages in a row, e.g. rest pose beside deformed pose.
+
+    Parameters
+    ----------
+    panels : list of (title, V, F, V_cage, F_cage)
+        One panel each: mesh ``V`` (n, 3), ``F`` (s, 3) and cage ``V_cage`` (m, 3),
+        ``F_cage`` (t, 3); the cage may be ``None``.
+    link_views : bool
+        Rotate all panels together.
+
+    Returns
+    -------
+    pl : pyvista.Plotter
+    """
+    panels = list(panels)
+    if window_size is None:
+        window_size = (400 * len(panels), 400)
+    pl = _plotter(shape=(1, len(panels)), window_size=window_size, off_screen=off_screen)
+    for k, (title, V, F, V_cage, F_cage) in enumerate(panels):
+        pl.subplot(0, k)
+        pl.add_mesh(to_polydata(V, F), color=mesh_color)
+        if V_cage is not None and F_cage is not None:
+            _add_cage(pl, V_cage, F_cage, cage_color)
+        if title:
+            pl.add_text(title, font_size=12)
+    if link_views and len(panels) > 1:
+        pl.link_views()
+    return _finish(pl, screenshot)
