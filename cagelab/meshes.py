@@ -40,15 +40,27 @@ _PYVISTA_FILES = {"ant": "ant.ply", "nut": "nut.ply", "sphere": "sphere.ply"}
 BAR_LO, BAR_HI, BAR_DIVISIONS = (-2.0, -0.5, -0.5), (2.0, 0.5, 0.5), (48, 8, 8)
 
 
+def _pyvista_example_path(name):
+    """Path of pyvista's bundled example file for ``name``, or None when it is not there
+    (found without importing pyvista)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("pyvista")
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    path = os.path.join(list(spec.submodule_search_locations)[0], "examples", _PYVISTA_FILES[name])
+    return path if os.path.isfile(path) else None
+
+
 def _pyvista_example(name):
     """Read one of pyvista's bundled example files (never downloads), triangulated and
     cleaned, as float64 / int64 arrays."""
     import pyvista as pv
-    from pyvista import examples
 
-    path = os.path.join(os.path.dirname(examples.__file__), _PYVISTA_FILES[name])
-    if not os.path.isfile(path):
-        raise MeshError(f"pyvista's example file {path} is missing: reinstall pyvista.")
+    path = _pyvista_example_path(name)
+    if path is None:
+        raise MeshError(f"pyvista's example file {_PYVISTA_FILES[name]} is not installed: "
+                        "install pyvista, which bundles it.")
     mesh = pv.read(path).triangulate().clean()
     F = mesh.faces.reshape(-1, 4)[:, 1:]
     return np.asarray(mesh.points, dtype=np.float64), np.asarray(F, dtype=np.int64)
@@ -60,7 +72,7 @@ def _bar():
 
 
 _MESHES = {
-    "ant": ("pyvista's ant: 486 vertices, 912 triangles, 15 closed parts (legs, antennae)",
+    "ant": ("pyvista's ant: 486 vertices, 912 triangles, 15 closed parts (legs, antennae) that overlap",
             lambda: _pyvista_example("ant")),
     "nut": ("pyvista's nut: 523 vertices, 1046 triangles, one closed part",
             lambda: _pyvista_example("nut")),
@@ -70,9 +82,14 @@ _MESHES = {
 }
 
 
+def _available(name):
+    return name not in _PYVISTA_FILES or _pyvista_example_path(name) is not None
+
+
 def list_meshes():
-    """Names accepted by :func:`load_mesh`, each with a one-line description (dict)."""
-    return {name: doc for name, (doc, _) in _MESHES.items()}
+    """Names accepted by :func:`load_mesh`, each with a one-line description (dict). The
+    pyvista examples are listed only when their files are installed."""
+    return {name: doc for name, (doc, _) in _MESHES.items() if _available(name)}
 
 
 def load_mesh(name):
@@ -88,8 +105,8 @@ def load_mesh(name):
     -------
     V : (m, 3) float64, F : (t, 3) int64
     """
-    if name not in _MESHES:
-        raise MeshError(f"no mesh named {name!r}; choose one of {sorted(_MESHES)}.")
+    if name not in _MESHES or not _available(name):
+        raise MeshError(f"no mesh named {name!r}; choose one of {sorted(list_meshes())}.")
     return _MESHES[name][1]()
 
 
