@@ -1,0 +1,38 @@
+# The course's two commands (see README.md):
+#   make book   execute every chapter and build the HTML book (and the lecture slides)
+#   make test   run the autograder's tests, the tests of the tooling, and every notebook (nbval)
+# Each installs what it needs into .venv on first use, from the pinned requirements.txt.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: book test check slides bench clean
+
+$(STAMP): requirements.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/cagelab sync --check
+	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest --nbval-lax -p no:cacheprovider chapters/
+
+book: $(STAMP)
+	$(BIN)/jupyter-book build --all .
+	$(BIN)/cagelab slides
+
+check: $(STAMP)
+	$(BIN)/cagelab check
+
+slides: $(STAMP)
+	$(BIN)/cagelab slides
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_mvc.py
+
+clean:
+	rm -rf _build .pytest_cache

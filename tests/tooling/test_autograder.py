@@ -1,0 +1,74 @@
+"""Tests of the autograder itself: the stubs score zero, the reference full marks, every
+collected wrong implementation loses the points of the property it breaks, and the
+points add up to what each exercise announces."""
+import shutil
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from cagelab.autograder.run import run_tests, score
+from cagelab.exercises import ROOT, list_exercises, out_of_date
+
+from .mutants import MUTANTS, apply_edits
+
+CHAPTERS = ["mvc"]
+
+
+@pytest.fixture(scope="module")
+def gradings(tmp_path_factory):
+    """Graded records of: the reference, the stubs and every mutant (two at a time)."""
+    jobs = {"reference": ROOT / "solutions", "stubs": ROOT / "exercises"}
+    for name, module, edits, _ in MUTANTS:
+        directory = tmp_path_factory.mktemp("mutant")
+        for path in (ROOT / "solutions").glob("*.py"):
+            shutil.copy(path, directory / path.name)
+        target = directory / f"{module}.py"
+        target.write_text(apply_edits(target.read_text(), edits))
+        jobs[name] = directory
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        # Mutants are graded on the visible tests; the reference and the stubs on all.
+        futures = {name: pool.submit(run_tests, d, CHAPTERS, hidden=name in ("reference", "stubs"))
+                   for name, d in jobs.items()}
+        return {name: f.result() for name, f in futures.items()}
+
+
+def test_exercises_are_up_to_date():
+    """exercises/ is what `cagelab sync` generates from solutions/."""
+    assert out_of_date() == [], "run `cagelab sync` and commit exercises/"
+
+
+def test_reference_scores_full_marks(gradings):
+    results = gradings["reference"]
+    assert results, "no graded test ran"
+    failed = [f"{r['name']}: {r['message']}" for r in results if not r["passed"]]
+    assert not failed, failed
+
+
+def test_stubs_score_zero(gradings):
+    results = gradings["stubs"]
+    assert results
+    passed = [r["name"] for r in results if r["passed"]]
+    assert not passed, f"graded tests that pass on the stubs: {passed}"
+    for r in results:
+        assert "not implemented yet: Exercise" in r["message"], r
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_points_add_up(gradings, chapter):
+    """Every exercise has graded tests whose points sum to the points it announces."""
+    table = score(gradings["reference"], [chapter])
+    for e in list_exercises(chapter):
+        assert table[e.id]["tests"], f"exercise {e.id} has no graded test"
+        assert table[e.id]["max_points"] == e.points, (e.id, table[e.id]["max_points"], e.points)
+
+
+@pytest.mark.parametrize("mutant", MUTANTS, ids=[m[0] for m in MUTANTS])
+def test_mutant_loses_points(gradings, mutant):
+    name, _, _, must_fail = mutant
+    results = {r["name"].split("[")[0]: r for r in gradings[name]}
+    full = sum(r["points"] for r in gradings["reference"])
+    got = sum(r["points"] for r in gradings[name] if r["passed"])
+    assert got < full, f"{name}: scores full marks"
+    for test in must_fail:
+        assert not results[test]["passed"], f"{name}: {test} should fail"
+        assert results[test]["message"], f"{name}: {test} fails without a message"
