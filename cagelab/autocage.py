@@ -163,9 +163,10 @@ def main(argv=None):
     seconds = time.perf_counter() - start
     w = winding_number(V, Vc, Fc)
     path = os.path.join(out_dir, "ant_cage.obj")
-    write_mesh(path, Vc, Fc, comment=f"Cage of pyvista's ant, made by `python -m cagelab.autocage`\n"
-               f"automatic_cage(target_faces=200, grid=60): offset {offset} of the diagonal\n"
-               f"{len(Vc)} vertices, {len(Fc)} triangles")
+    write_mesh(path, Vc, Fc,
+               comment=f"Cage of pyvista's ant, made by `python -m cagelab.autocage`\n"
+                       f"automatic_cage(target_faces=200, grid=60): offset {offset} of the diagonal\n"
+                       f"{len(Vc)} vertices, {len(Fc)} triangles")
     print(f"wrote {path}: {len(Fc)} triangles, offset {offset}, "
           f"max |winding number - 1| over the ant's vertices {np.abs(w - 1).max():.2e}, "
           f"{seconds:.2f} s")

@@ -173,7 +173,8 @@ def _pair_hits(T1, T2, S1, S2, eps):
                 p, q = A[:, i], A[:, (i + 1) % 3]
                 r, u = B[:, j], B[:, (j + 1) % 3]
                 den = _dot(np.cross(q - p, u - r), n)
-                ok = np.abs(den) > eps * (np.linalg.norm(q - p, axis=1) + np.linalg.norm(u - r, axis=1))
+                lengths = np.linalg.norm(q - p, axis=1) + np.linalg.norm(u - r, axis=1)
+                ok = np.abs(den) > eps * lengths          # not parallel
                 den = np.where(ok, den, 1.0)
                 s = _dot(np.cross(r - p, u - r), n) / den
                 t = _dot(np.cross(r - p, q - p), n) / den
@@ -209,7 +210,8 @@ def _box_candidates(TA, TB, pad, upper_only):
     pairs = []
     step = max(1, _CHUNK // max(1, len(TB)))
     for s in range(0, len(TA), step):
-        ov = ((loA[s:s + step, None] <= hiB[None]) & (hiA[s:s + step, None] >= loB[None])).all(axis=2)
+        ov = ((loA[s:s + step, None] <= hiB[None])
+              & (hiA[s:s + step, None] >= loB[None])).all(axis=2)
         if upper_only:
             ov &= np.arange(s, s + len(ov))[:, None] < np.arange(len(TB))[None]
         i, j = np.nonzero(ov)

@@ -72,7 +72,7 @@ def _bar():
 
 
 _MESHES = {
-    "ant": ("pyvista's ant: 486 vertices, 912 triangles, 15 closed parts (legs, antennae) that overlap",
+    "ant": ("pyvista's ant: 486 vertices, 912 triangles, 15 overlapping closed parts",
             lambda: _pyvista_example("ant")),
     "nut": ("pyvista's nut: 523 vertices, 1046 triangles, one closed part",
             lambda: _pyvista_example("nut")),
@@ -303,8 +303,9 @@ def _write_ply(path, V, F, comments=()):
     """Binary little-endian PLY with float64 vertices (trimesh writes float32)."""
     header = ("ply\nformat binary_little_endian 1.0\n"
               + "".join(f"comment {line}\n" for line in comments)
-              + f"element vertex {len(V)}\nproperty double x\nproperty double y\nproperty double z\n"
-              f"element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n")
+              + f"element vertex {len(V)}\n"
+              + "property double x\nproperty double y\nproperty double z\n"
+              + f"element face {len(F)}\nproperty list uchar int vertex_indices\nend_header\n")
     faces = np.zeros(len(F), dtype=[("n", "u1"), ("i", "<i4", (3,))])
     faces["n"], faces["i"] = 3, F
     with open(path, "wb") as fh:

@@ -155,7 +155,8 @@ def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, 
             raise ValueError("values is a (n, m) matrix: give highlight_vertex to pick a column.")
         values = values[:, highlight_vertex]
     if values.shape != (len(V),):
-        raise ValueError(f"values must have one entry per mesh vertex ({len(V)}), got {values.shape}.")
+        raise ValueError(f"values must have one entry per mesh vertex ({len(V)}), "
+                         f"got shape {values.shape}.")
     limit = float(np.abs(values).max()) or 1.0
     pl = _plotter(window_size=window_size, off_screen=off_screen)
     mesh = to_polydata(V, F)
