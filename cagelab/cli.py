@@ -108,7 +108,11 @@ def main(argv=None):
     p.set_defaults(run=_slides)
 
     args = parser.parse_args(argv)
-    return args.run(args)
+    try:
+        return args.run(args)
+    except (FileNotFoundError, FileExistsError, RuntimeError) as e:
+        print(f"cagelab {args.command}: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -9,28 +9,24 @@ import numpy as np
 import pytest
 
 from cagelab import shapes
+from cagelab.meshes import load_cage
 
 
 def course_cages():
     """{name: (V, F)}: convex (box, subdivided bar box, tetrahedron), non-convex (L, notched
-    box) and, when the mesh library provides it, the ant's cage."""
+    box) and the ant's cage."""
     cages = {
         "box": shapes.box_cage(),
         "bar": shapes.grid_box_cage((0, 0, 0), (4, 1, 1), (4, 1, 1)),
         "tetrahedron": shapes.tetrahedron_cage(),
         "L": shapes.l_cage(),
         "notched": shapes.notched_box_cage(),
+        "ant": load_cage("ant"),
     }
-    try:
-        from cagelab.meshes import load_cage
-        cages["ant"] = load_cage("ant")
-    except (ImportError, ValueError):   # TODO strict once the ant cage lands
-        pass
     return cages
 
 
 CAGES = course_cages()
-NONCONVEX = ["L", "notched"] + (["ant"] if "ant" in CAGES else [])
 
 
 def triangle_corners(V, F):

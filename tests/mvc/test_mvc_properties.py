@@ -9,7 +9,7 @@ import pytest
 
 from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close, check_shape
 
-from ..conftest import CAGES, NONCONVEX, face_normals, inside_points, outside_points
+from ..conftest import CAGES, face_normals, inside_points, outside_points
 from .quadrature import mvc_by_quadrature
 
 ex = pytest.mark.exercise

@@ -1,0 +1,116 @@
+"""The course tooling behind `cagelab`: sync, check, grade and release."""
+import csv
+import json
+import re
+import shutil
+import subprocess
+import sys
+
+import nbformat
+import pytest
+
+from cagelab.exercises import ROOT, list_exercises, make_stub_source, sync
+
+CAGELAB = [sys.executable, "-m", "cagelab.cli"]
+
+
+def run(*args, cwd=ROOT):
+    return subprocess.run([*CAGELAB, *args], cwd=cwd, capture_output=True, text=True, timeout=900)
+
+
+def test_help_lists_the_commands():
+    out = run("--help").stdout
+    for command in ["sync", "check", "grade", "release", "slides"]:
+        assert command in out
+
+
+def test_stub_generation_keeps_signature_and_docstring():
+    src = '''# Exercise 9.1 (3 points): add things
+def add(a, b):
+    """Add. a (n,), b (n,) -> (n,)"""
+    a = check(a)
+    ### BEGIN SOLUTION
+    return a + b
+    ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _helper():
+    return 1
+### END SOLUTION
+'''
+    out = make_stub_source(src)
+    assert 'def add(a, b):\n    """Add. a (n,), b (n,) -> (n,)"""\n    a = check(a)\n' in out
+    assert 'raise NotImplementedError("Exercise 9.1 (add): add things")' in out
+    assert "return a + b" not in out and "_helper" not in out
+
+
+@pytest.mark.parametrize("broken", ["    ### BEGIN SOLUTION\n    x = 1\n",
+                                    "    x = 1\n    ### END SOLUTION\n",
+                                    "    ### BEGIN SOLUTION\n    ### BEGIN SOLUTION\n    ### END SOLUTION\n"])
+def test_unbalanced_markers_are_refused(broken):
+    with pytest.raises(ValueError):
+        make_stub_source("def f():\n" + broken)
+
+
+def test_sync_writes_exercises(tmp_path):
+    shutil.copy(ROOT / "solutions" / "mvc.py", tmp_path / "mvc.py")
+    out = tmp_path / "ex"
+    sync(tmp_path, out)
+    text = (out / "mvc.py").read_text()
+    assert "### BEGIN SOLUTION" not in text
+    for e in list_exercises("mvc"):
+        assert f'"Exercise {e.id} ({e.function})' in text
+    assert sync(tmp_path, out) == []                     # a second run writes nothing
+
+
+def test_check_on_the_stubs_names_the_exercises():
+    proc = run("check")
+    assert proc.returncode == 1
+    assert "total" in proc.stdout and " 0 / " in proc.stdout
+    for e in list_exercises("mvc"):
+        assert e.function in proc.stdout
+        assert f"Exercise {e.id} ({e.function})" in proc.stdout
+
+
+def test_check_on_the_reference_is_full_marks():
+    proc = run("check", str(ROOT / "solutions"))
+    assert proc.returncode == 0, proc.stdout
+    assert "What to fix" not in proc.stdout
+
+
+def test_grade_a_class(tmp_path):
+    """A folder of two submissions: the reference and the stubs."""
+    cls = tmp_path / "class"
+    shutil.copytree(ROOT / "solutions", cls / "alice")
+    shutil.copytree(ROOT / "exercises", cls / "bob")
+    proc = run("grade", str(cls), "--out", str(tmp_path / "grades"))
+    assert proc.returncode == 0, proc.stderr
+    alice = json.loads((tmp_path / "grades" / "alice" / "results.json").read_text())
+    bob = json.loads((tmp_path / "grades" / "bob" / "results.json").read_text())
+    total = sum(e.points for e in list_exercises("mvc"))
+    assert alice["score"] == alice["max_score"] == total
+    assert bob["score"] == 0 and bob["max_score"] == total
+    for t in alice["tests"] + bob["tests"]:
+        assert set(t) == {"name", "score", "max_score", "output", "visibility"}
+        assert t["visibility"] in {"visible", "after_published"}
+    assert any(t["visibility"] == "after_published" for t in alice["tests"])
+    rows = list(csv.DictReader(open(tmp_path / "grades" / "gradebook.csv")))
+    assert [r["submission"] for r in rows] == ["alice", "bob"]
+    assert float(rows[0]["total"]) == total and float(rows[1]["total"]) == 0
+    assert "exercise 1.4" in rows[0]
+
+
+def test_release_has_no_solutions(tmp_path):
+    out = tmp_path / "student"
+    proc = run("release", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert not (out / "solutions").exists()
+    assert not list(out.rglob("*_hidden.py"))
+    assert not (out / "tests" / "tooling").exists()
+    assert (out / "exercises" / "mvc.py").exists() and (out / "tests" / "mvc").is_dir()
+    for nb in out.glob("chapters/*.ipynb"):
+        cells = nbformat.read(nb, as_version=4).cells
+        assert not [c for c in cells if "solution" in c.get("metadata", {}).get("tags", [])]
+    for p in out.rglob("*.py"):
+        assert not re.search(r"^\s*### BEGIN SOLUTION\s*$", p.read_text(errors="ignore"), re.M), p
