@@ -35,6 +35,12 @@ PREV = np.array([2, 0, 1])
 ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
+#: Outside the cage the triangles' weights cancel: when sum |w| exceeds CANCELLATION
+#: times |sum w|, the triangles whose longest edge is below FAR_RATIO times their distance
+#: are integrated again with a FAR_ORDER x FAR_ORDER Gauss rule (see _mvc_chunk).
+CANCELLATION = 2.0
+FAR_RATIO = 0.25
+FAR_ORDER = 8
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -130,6 +136,50 @@ def triangle_weights(d, U, theta):
     """
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 1.2 (triangle_weights): one triangle's weights for a point off the triangle")
+
+
+def _collapsed_gauss_rule(order):
+    """Gauss rule on the reference triangle: barycentric nodes (q, 3), weights (q,) summing
+    to one. The square [0, 1]^2 collapsed onto the triangle (Duffy): exact for polynomials
+    of degree 2 order - 2."""
+    x, wx = np.polynomial.legendre.leggauss(order)
+    x, wx = (x + 1) / 2, wx / 2
+    s, t = (a.ravel() for a in np.meshgrid(x, x, indexing="ij"))
+    weights = 2 * s * np.outer(wx, wx).ravel()           # Jacobian of the collapse
+    return np.stack([1 - s, s * (1 - t), s * t], axis=1), weights
+
+
+FAR_RULE = _collapsed_gauss_rule(FAR_ORDER)
+
+
+def far_triangle_weights(E):
+    """The weights of :func:`triangle_weights` by quadrature, for triangles that look small.
+
+    The closed form computes a numerator of order theta^3 from terms of order theta, so it
+    keeps about 16 - 3.5 |log10(theta)| digits for a triangle seen under the angle theta;
+    seen from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact
+    to rounding.
+
+    ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
+    (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors
+    ``E_k = v_k - eta`` and ``N = (E_1 - E_0) x (E_2 - E_0)`` (twice the area times n) this is
+    ``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k} E_k``.
+
+    Parameters
+    ----------
+    E : (k, 3, 3) float64
+        Corners minus the query point, for k triangles.
+
+    Returns
+    -------
+    w : (k, 3) float64
+    """
+    bary, omega = FAR_RULE
+    X = np.einsum("qc,kcx->kqx", bary, E)                    # (k, q, 3) nodes - eta
+    N = np.cross(E[:, 1] - E[:, 0], E[:, 2] - E[:, 0])       # (k, 3)
+    r2 = np.einsum("kqx,kqx->kq", X, X)
+    kernel = omega * np.einsum("kqx,kx->kq", X, N) / (r2 * r2)
+    return kernel @ bary                                      # (k, 3)
 
 
 # Exercise 1.3 (2 points): the weights of a point lying on the triangle

@@ -33,6 +33,12 @@ PREV = np.array([2, 0, 1])
 ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
+#: Outside the cage the triangles' weights cancel: when sum |w| exceeds CANCELLATION
+#: times |sum w|, the triangles whose longest edge is below FAR_RATIO times their distance
+#: are integrated again with a FAR_ORDER x FAR_ORDER Gauss rule (see _mvc_chunk).
+CANCELLATION = 2.0
+FAR_RATIO = 0.25
+FAR_ORDER = 8
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -163,6 +169,50 @@ def triangle_weights(d, U, theta):
     ### END SOLUTION
 
 
+def _collapsed_gauss_rule(order):
+    """Gauss rule on the reference triangle: barycentric nodes (q, 3), weights (q,) summing
+    to one. The square [0, 1]^2 collapsed onto the triangle (Duffy): exact for polynomials
+    of degree 2 order - 2."""
+    x, wx = np.polynomial.legendre.leggauss(order)
+    x, wx = (x + 1) / 2, wx / 2
+    s, t = (a.ravel() for a in np.meshgrid(x, x, indexing="ij"))
+    weights = 2 * s * np.outer(wx, wx).ravel()           # Jacobian of the collapse
+    return np.stack([1 - s, s * (1 - t), s * t], axis=1), weights
+
+
+FAR_RULE = _collapsed_gauss_rule(FAR_ORDER)
+
+
+def far_triangle_weights(E):
+    """The weights of :func:`triangle_weights` by quadrature, for triangles that look small.
+
+    The closed form computes a numerator of order theta^3 from terms of order theta, so it
+    keeps about 16 - 3.5 |log10(theta)| digits for a triangle seen under the angle theta;
+    seen from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact
+    to rounding.
+
+    ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
+    (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors
+    ``E_k = v_k - eta`` and ``N = (E_1 - E_0) x (E_2 - E_0)`` (twice the area times n) this is
+    ``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k} E_k``.
+
+    Parameters
+    ----------
+    E : (k, 3, 3) float64
+        Corners minus the query point, for k triangles.
+
+    Returns
+    -------
+    w : (k, 3) float64
+    """
+    bary, omega = FAR_RULE
+    X = np.einsum("qc,kcx->kqx", bary, E)                    # (k, q, 3) nodes - eta
+    N = np.cross(E[:, 1] - E[:, 0], E[:, 2] - E[:, 0])       # (k, 3)
+    r2 = np.einsum("kqx,kqx->kq", X, X)
+    kernel = omega * np.einsum("kqx,kx->kq", X, N) / (r2 * r2)
+    return kernel @ bary                                      # (k, 3)
+
+
 # Exercise 1.3 (2 points): the weights of a point lying on the triangle
 def on_triangle_weights(d, theta):
     """Barycentric coordinates of a query point lying on a triangle.
@@ -260,6 +310,15 @@ def _mvc_chunk(P, V, F, S, vertex_tol):
         U = E / d[..., None]
     theta = triangle_angles(U)                           # (k, t, 3)
     w = triangle_weights(d, U, theta)                    # (k, t, 3)
+    # Outside the cage the signed weights cancel (a closed surface seen from outside), and
+    # that cancellation magnifies the closed form's rounding in small triangles: integrate
+    # those again, accurately, for the points where it matters.
+    cancelling = np.abs(w).sum(axis=(1, 2)) > CANCELLATION * np.abs(w.sum(axis=(1, 2)))
+    longest_edge = _norm(E[..., NEXT, :] - E[..., PREV, :]).max(axis=-1)     # (k, t)
+    far = longest_edge < FAR_RATIO * d.min(axis=-1)
+    redo = cancelling[:, None] & far & (w != 0).any(axis=-1)
+    if redo.any():
+        w[redo] = far_triangle_weights(E[redo])
     W = (S.T @ w.reshape(k, -1).T).T                     # sum per cage vertex: (k, m)
     W /= W.sum(axis=1, keepdims=True)
 
