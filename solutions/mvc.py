@@ -37,8 +37,8 @@ ON_VERTEX_EPS = 1e-12
 #: times |sum w|, the triangles whose longest edge is below FAR_RATIO times their distance
 #: are integrated again with a FAR_ORDER x FAR_ORDER Gauss rule (see _mvc_chunk).
 CANCELLATION = 2.0
-FAR_RATIO = 0.25
-FAR_ORDER = 8
+FAR_RATIO = 0.5
+FAR_ORDER = 10
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.

@@ -1,0 +1,118 @@
+"""The chapter 1 reference beyond what students are graded on: its accuracy at the
+extremes, its errors on bad input, and its bounded memory. (Run on solutions/ only.)"""
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from cagelab import CageError, box_cage, icosphere_cage, l_cage
+from cagelab.exercises import ROOT
+
+from ..conftest import CAGES, face_normals
+
+
+
+@pytest.fixture(scope="module")
+def ref():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("reference_mvc", ROOT / "solutions" / "mvc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def reproduction_error(ref, P, V, F):
+    W = ref.mean_value_coordinates(P, V, F)
+    scale = np.maximum(np.linalg.norm(V.max(0) - V.min(0)), np.linalg.norm(P - V.mean(0), axis=1))
+    return max(np.abs(W.sum(1) - 1).max(), (np.linalg.norm(W @ V - P, axis=1) / scale).max())
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_far_away(ref, name):
+    """3 to 1000 cage sizes away: partition of unity and relative reproduction within
+    2e-15 times the distance in cage sizes (the coordinates themselves grow like it)."""
+    V, F = CAGES[name]
+    D = np.random.default_rng(0).normal(size=(30, 3))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    s = np.linalg.norm(V.max(0) - V.min(0))
+    for r in (3, 10, 100, 1000):
+        P = V.mean(0) + r * s * D
+        assert reproduction_error(ref, P, V, F) < max(1e-13, 2e-15 * r), r
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_near_faces_and_face_planes(ref, name):
+    """From 1e-3 to 1e-14 of the size, on both sides: above the faces' centres, and near
+    the faces' planes outside the faces: reproduction 1e-13."""
+    V, F = CAGES[name]
+    s = np.linalg.norm(V.max(0) - V.min(0))
+    N = face_normals(V, F)
+    P = [base + sign * delta * s * N
+         for delta in 10.0 ** -np.arange(3, 15) for sign in (1, -1)
+         for base in (V[F].mean(1), np.einsum("k,tkx->tx", [-0.6, 0.8, 0.8], V[F]))]
+    assert reproduction_error(ref, np.vstack(P), V, F) < 1e-13
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_near_edges(ref, name):
+    """1e-3 to 1e-7 of the size inside, near every edge: reproduction 1e-10 (1e-11 seen on
+    the bar, whose flat sides are split into coplanar triangles). (Closer to
+    an edge between two coplanar triangles, or near an edge's line outside and near the
+    face's plane, the corner angles of the spherical triangle are ill-conditioned and
+    digits are lost: see the chapter.)"""
+    V, F = CAGES[name]
+    s = np.linalg.norm(V.max(0) - V.min(0))
+    a, b = V[F[:, 0]], V[F[:, 1]]
+    toward = V.mean(0) - (0.4 * a + 0.6 * b)
+    toward /= np.linalg.norm(toward, axis=1, keepdims=True)
+    P = [0.4 * a + 0.6 * b + delta * s * toward for delta in 10.0 ** -np.arange(3, 8)]
+    assert reproduction_error(ref, np.vstack(P), V, F) < 1e-10
+
+
+BAD_CAGES = {
+    "not closed": lambda V, F: (V, F[1:]),
+    "not manifold": lambda V, F: (V, np.vstack([F, F[:2]])),
+    "not consistently oriented": lambda V, F: (V, np.vstack([F[:1, ::-1], F[1:]])),
+    "degenerate": lambda V, F: (np.vstack([V, V[F[0, 0]]]), np.vstack([F[1:], [[F[0, 0], F[0, 1], len(V)], [len(V), F[0, 1], F[0, 2]]]])),
+    "must have shape": lambda V, F: (V[:, :2], F),
+    "integer array": lambda V, F: (V, F.astype(float)),
+    "NaN": lambda V, F: (np.where(np.arange(len(V))[:, None] == 3, np.nan, V), F),
+    "indexes vertices": lambda V, F: (V, np.where(F == 0, len(V) + 5, F)),
+    "belongs to no triangle": lambda V, F: (np.vstack([V, [9.0, 9, 9]]), F),
+}
+
+
+@pytest.mark.parametrize("problem", list(BAD_CAGES))
+def test_bad_cages_are_named(ref, problem):
+    V, F = box_cage()
+    V2, F2 = BAD_CAGES[problem](V, F)
+    with pytest.raises(CageError, match=problem):
+        ref.mean_value_coordinates(np.zeros((2, 3)), V2, F2)
+
+
+@pytest.mark.parametrize("P, problem", [(np.zeros((4, 2)), "must have shape"),
+                                        (np.array([[0.0, np.nan, 0]]), "NaN"),
+                                        (np.array([["a", "b", "c"]]), "real numbers")])
+def test_bad_points_are_named(ref, P, problem):
+    V, F = box_cage()
+    with pytest.raises(CageError, match=problem):
+        ref.mean_value_coordinates(P, V, F)
+
+
+def test_inward_faces_are_fine_for_mvc(ref):
+    V, F = l_cage()
+    P = np.array([[0.5, 0.5, 0.5], [3.0, 3.0, 3.0]])
+    np.testing.assert_allclose(ref.mean_value_coordinates(P, V, F[:, ::-1]),
+                               ref.mean_value_coordinates(P, V, F), atol=1e-14)
+
+
+def test_memory_is_bounded(ref):
+    """20,000 points against a 1,280-triangle cage: the temporaries stay far below the
+    (n x m) output (the points are processed in chunks)."""
+    V, F = icosphere_cage(3)
+    P = np.random.default_rng(1).uniform(-0.5, 0.5, size=(20000, 3))
+    tracemalloc.start()
+    W = ref.mean_value_coordinates(P, V, F)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert peak - W.nbytes < 400e6, f"temporary memory {(peak - W.nbytes) / 1e6:.0f} MB"
