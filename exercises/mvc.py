@@ -39,8 +39,8 @@ ON_VERTEX_EPS = 1e-12
 #: times |sum w|, the triangles whose longest edge is below FAR_RATIO times their distance
 #: are integrated again with a FAR_ORDER x FAR_ORDER Gauss rule (see _mvc_chunk).
 CANCELLATION = 2.0
-FAR_RATIO = 0.25
-FAR_ORDER = 8
+FAR_RATIO = 0.5
+FAR_ORDER = 10
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -53,9 +53,11 @@ def _norm(X):
 
 
 def spherical_determinant(U):
-    """``det[u_0, u_1, u_2] = u_0 . (u_1 x u_2)`` for U (..., 3, 3) -> (...): positive when the
-    query point sees the triangle's front (its corners counter-clockwise seen from
-    outside, the point inside), zero when the point is in the triangle's plane."""
+    """``det[u_0, u_1, u_2] = u_0 . (u_1 x u_2)`` for U (..., 3, 3) -> (...).
+
+    Positive when the point is on the inner side of the triangle (the side its outward
+    normal points away from, for corners counter-clockwise seen from outside), negative
+    on the outer side, zero in the triangle's plane."""
     return np.einsum("...k,...k->...", U[..., 0, :], np.cross(U[..., 1, :], U[..., 2, :]))
 
 
