@@ -1,0 +1,6 @@
+# Table of contents (Jupyter Book 1.x, sphinx-external-toc). Every notebook under chapters/
+# is listed here, and every entry exists (tests/tooling/test_notebooks.py checks both).
+format: jb-book
+root: chapters/intro
+chapters:
+  - file: chapters/01_mvc
