@@ -29,8 +29,7 @@ MUTANTS = [
     ], ["test_on_triangle_barycentric", "test_interpolation_on_the_cage"]),
     ("triangles in the point's plane not skipped", "mvc", [
         ("    det = np.where(flat, 1.0, det)[..., None]", "    det = det[..., None]"),
-        ("    return np.where(flat[..., None], 0.0, w)\n    ### END SOLUTION\n\n\n# Exercise 1.3",
-         "    return w\n    ### END SOLUTION\n\n\n# Exercise 1.3"),
+        ("    return np.where(flat[..., None], 0.0, w)\n", "    return w\n"),
     ], ["test_triangle_weights_zero_in_plane", "test_hard_points"]),
     ("weights not normalised", "mvc", [
         ("    W /= W.sum(axis=1, keepdims=True)\n", "    pass  # (normalisation forgotten)\n"),
