@@ -18,6 +18,9 @@ from cagelab.exercises import ROOT
 
 def _sync(args):
     from cagelab.exercises import out_of_date, sync
+    if not (ROOT / "solutions").is_dir():
+        print("no solutions/ here (a student's copy): exercises/ is yours to edit")
+        return 0
     if args.check:
         stale = out_of_date()
         for p in stale:

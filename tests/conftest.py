@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from cagelab import shapes
+from cagelab.geometry import winding_number
 from cagelab.meshes import load_cage
 
 
@@ -42,9 +43,9 @@ def face_normals(V, F):
 
 
 def inside_points(V, F, n, seed=0, gap=1e-3):
-    """n points strictly inside the cage (rejection sampling with the winding number of
-    an independent solid-angle sum), at least ``gap`` times the size away from every
-    face's plane."""
+    """n points strictly inside the cage (rejection sampling with the generalised winding
+    number, an independent solid-angle sum), at least ``gap`` times the size away from
+    every face's plane."""
     rng = np.random.default_rng(seed)
     lo, hi = V.min(0), V.max(0)
     out = []
@@ -67,19 +68,6 @@ def outside_points(V, F, n, seed=1, gap=1e-3):
         keep = (np.abs(winding_number(P, V, F)) < 1e-6) & (distance_to_planes(P, V, F) > gap * np.linalg.norm(size))
         out.append(P[keep])
     return np.concatenate(out)[:n]
-
-
-def winding_number(P, V, F):
-    """Generalised winding number of points P (n, 3): 1 inside, 0 outside (the signed solid
-    angles of the triangles, van Oosterom-Strackee, summed over 4 pi)."""
-    A = V[F[:, 0]][None] - P[:, None]
-    B = V[F[:, 1]][None] - P[:, None]
-    C = V[F[:, 2]][None] - P[:, None]
-    a, b, c = (np.linalg.norm(X, axis=-1) for X in (A, B, C))
-    det = np.einsum("ntk,ntk->nt", A, np.cross(B, C))
-    den = a * b * c + np.einsum("ntk,ntk->nt", A, B) * c + np.einsum("ntk,ntk->nt", A, C) * b \
-        + np.einsum("ntk,ntk->nt", B, C) * a
-    return (2 * np.arctan2(det, den)).sum(axis=1) / (4 * np.pi)
 
 
 def distance_to_planes(P, V, F):

@@ -1,6 +1,7 @@
 """The course tooling behind `cagelab`: sync, check, grade and release."""
 import csv
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -114,3 +115,17 @@ def test_release_has_no_solutions(tmp_path):
         assert not [c for c in cells if "solution" in c.get("metadata", {}).get("tags", [])]
     for p in out.rglob("*.py"):
         assert not re.search(r"^\s*### BEGIN SOLUTION\s*$", p.read_text(errors="ignore"), re.M), p
+
+
+def test_the_release_works_for_a_student(tmp_path):
+    """In the student version, `cagelab check` grades exercises/ (zero points, exercise
+    names shown) and `cagelab sync` leaves exercises/ alone."""
+    out = tmp_path / "student"
+    assert run("release", str(out)).returncode == 0
+    env = dict(os.environ, PYTHONPATH=str(out))          # the release's own cagelab
+    proc = subprocess.run([*CAGELAB, "check"], cwd=out, capture_output=True, text=True, env=env, timeout=900)
+    assert proc.returncode == 1, proc.stderr
+    assert str(out / "exercises") in proc.stdout
+    assert "Exercise 1.4 (mean_value_coordinates)" in proc.stdout
+    proc = subprocess.run([*CAGELAB, "sync"], cwd=out, capture_output=True, text=True, env=env, timeout=60)
+    assert proc.returncode == 0 and "student" in proc.stdout
