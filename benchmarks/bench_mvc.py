@@ -205,7 +205,7 @@ def main(argv=None):
     n_memory = 20_000 if quick else 100_000
 
     print("Mean value coordinates: throughput and memory")
-    print(f"command : {shlex.join([Path(sys.executable).name] + sys.argv)}")
+    print(f"command : {shlex.join([sys.executable] + sys.argv)}")
     print(f"machine : nproc {os.cpu_count()}, {cpu_model()}, {platform.system()} {platform.release()}")
     load_at_start = load_average()
     cold, warm = compile_times()
