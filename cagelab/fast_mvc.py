@@ -21,25 +21,22 @@ computed twice or in vain:
   per vertex (m per point), not once per triangle corner (3 t per point);
 * what a point sees of an edge (the angle ``theta`` it subtends, its sine, the normal of
   its great circle) depends on the edge only, so it is computed once per edge: a closed
-  cage has 3 t / 2 edges, half of the reference's 3 t ``atan2`` and ``sin`` calls;
+  cage has 3 t / 2 edges, half of the reference's 3 t ``atan2`` calls;
 * of the two ways to get ``D_i = theta_{i+1} + theta_{i-1} - theta_i`` the reference
   computes both and keeps one; here the ``asin`` (and ``sin h``) is evaluated only when
   the plain subtraction is not accurate enough (``D_i < 0.1``).
 
-Why not more shortcuts, such as ``sin theta = 2 l k / (l^2 + k^2)`` from the chords
-``l = |a - b|``, ``k = |a + b|`` that give ``theta`` (no ``sin`` call: 10 % faster), or
-reciprocals instead of divisions? They change the last bits of intermediate values, and the
-reference is sensitive to some of them: near an edge (1e-10 to 1e-14 of the cage size off
-it) it takes ``sin`` of a rounded angle close to pi, whose relative error reaches 1e-6,
-and its weights move by up to 1e-4 with it (the chord identity gives the right weights;
-should the reference adopt it, :func:`_edge_quantities` must follow). To be equal to the
-reference, every
-operation here is the reference's, in its order, down to the order in which ``np.einsum``
-and ``np.sum`` add; only ``asin`` and the quadrature's sums differ (numpy's vectorised
-``arcsin`` and the C library's disagree in the last bit for about one argument in ten).
+Why not more shortcuts, such as reciprocals instead of divisions? They change the last
+bits of intermediate values, and some regimes of the formula magnify last-bit changes (far
+outside the cage, close to a face's plane and an edge's line). To be equal to the
+reference, every operation here is the reference's, in its order, down to the order in
+which ``np.einsum`` and ``np.sum`` add; only ``asin`` and the quadrature's sums differ
+(numpy's vectorised ``arcsin`` and the C library's disagree in the last bit for about one
+argument in ten). ``sin theta`` comes from the chords ``l = |a - b|``, ``k = |a + b|`` that
+give ``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate near pi.
 
-The time goes half to ``atan2`` and ``sin`` (one of each per edge, by the C library) and
-half to the arithmetic of the triangles: see ``benchmarks/bench_mvc.py``.
+The time goes mostly to ``atan2`` (one per edge, by the C library) and to the arithmetic of
+the triangles: see ``benchmarks/bench_mvc.py``.
 
 Memory: the output (n, m) and, per thread, scratch of O(m + t) numbers. The threads
 (``prange``) share the points out; every point is computed by the same operations
@@ -125,11 +122,10 @@ def _edge_quantities(U, edges, theta, sin_t, normal):
         cochord = math.sqrt((px * px + pz * pz) + py * py)        # |a + b| = 2 cos(theta / 2)
         th = 2.0 * math.atan2(chord, cochord)
         theta[e] = th
-        # sin(theta) by the library function, as the reference does, not by the identity
-        # 2 l k / (l^2 + k^2) (= 2 sin(theta/2) cos(theta/2) with l^2 + k^2 = 4): close to pi
-        # (a point near an edge) sin of the rounded theta is off by a relative 1e-6 at 1e-10
-        # from pi, and the weights change with it, by up to 1e-4 (see the module's doc).
-        sin_t[e] = math.sin(th)
+        # sin(theta) from the chords, as the reference does: 2 l k / (l^2 + k^2) is
+        # 2 sin(theta/2) cos(theta/2) with l^2 + k^2 = 4, and unlike sin of the rounded theta
+        # it keeps its digits close to pi (a point near an edge).
+        sin_t[e] = 2.0 * chord * cochord / (chord * chord + cochord * cochord)
         normal[e, 0] = ay * bz - az * by                          # np.cross's formulas
         normal[e, 1] = az * bx - ax * bz
         normal[e, 2] = ax * by - ay * bx
@@ -289,9 +285,11 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
                 # Case 2, on this triangle: sin(theta_i) d_{i-1} d_{i+1} is twice the area of
                 # the sub-triangle opposite corner i, i.e. the barycentric coordinates. The
                 # first such triangle wins (a point on an edge lies on two) over the rest.
-                b0 = st0 * d[i2] * d[i1]
-                b1 = st1 * d[i0] * d[i2]
-                b2 = st2 * d[i1] * d[i0]
+                # (np.sin(theta) as in the reference's on_triangle_weights: here only the
+                # absolute error matters, and it is tiny.)
+                b0 = math.sin(th0) * d[i2] * d[i1]
+                b1 = math.sin(th1) * d[i0] * d[i2]
+                b2 = math.sin(th2) * d[i1] * d[i0]
                 total = b0 + b1 + b2
                 row[i0], row[i1], row[i2] = b0 / total, b1 / total, b2 / total
                 return

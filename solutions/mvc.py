@@ -138,7 +138,12 @@ def triangle_weights(d, U, theta):
     sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
     """
     ### BEGIN SOLUTION
-    sin_t = np.sin(theta)
+    # sin(theta) from the chords l = 2 sin(theta/2) and k = 2 cos(theta/2) rather than
+    # np.sin(theta): near pi (a point near an edge) the rounding of theta would cost
+    # sin(theta) most of its digits.
+    l = _norm(U[..., NEXT, :] - U[..., PREV, :])
+    k = _norm(U[..., NEXT, :] + U[..., PREV, :])
+    sin_t = 2.0 * l * k / (l * l + k * k)
     det = spherical_determinant(U)
     flat = np.abs(det) <= IN_PLANE_EPS                   # in the plane, outside: skip
     det = np.where(flat, 1.0, det)[..., None]            # (placeholder, masked below)

@@ -55,18 +55,17 @@ def test_near_faces_and_face_planes(ref, name):
 
 @pytest.mark.parametrize("name", list(CAGES))
 def test_near_edges(ref, name):
-    """1e-3 to 1e-7 of the size inside, near every edge: reproduction 1e-10 (1e-11 seen on
-    the bar, whose flat sides are split into coplanar triangles). (Closer to
-    an edge between two coplanar triangles, or near an edge's line outside and near the
-    face's plane, the corner angles of the spherical triangle are ill-conditioned and
+    """1e-3 to 1e-14 of the size inside, near every edge (between coplanar triangles too):
+    reproduction 1e-12. (Near an edge's line outside the face and near the face's plane at
+    once, the corner angles of a needle-thin spherical triangle are ill-conditioned and
     digits are lost: see the chapter.)"""
     V, F = CAGES[name]
     s = np.linalg.norm(V.max(0) - V.min(0))
     a, b = V[F[:, 0]], V[F[:, 1]]
     toward = V.mean(0) - (0.4 * a + 0.6 * b)
     toward /= np.linalg.norm(toward, axis=1, keepdims=True)
-    P = [0.4 * a + 0.6 * b + delta * s * toward for delta in 10.0 ** -np.arange(3, 8)]
-    assert reproduction_error(ref, np.vstack(P), V, F) < 1e-10
+    P = [0.4 * a + 0.6 * b + delta * s * toward for delta in 10.0 ** -np.arange(3, 15)]
+    assert reproduction_error(ref, np.vstack(P), V, F) < 1e-12
 
 
 BAD_CAGES = {
