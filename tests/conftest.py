@@ -5,10 +5,14 @@ The implementation under test comes from the ``impl`` fixture of the autograder 
 """
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 
 from cagelab import shapes
+from cagelab.exercises import ROOT
 from cagelab.geometry import winding_number
 from cagelab.meshes import load_cage
 
@@ -76,8 +80,63 @@ def distance_to_planes(P, V, F):
     return np.abs(np.einsum("ntk,tk->nt", P[:, None, :] - V[F[:, 0]][None], N)).min(axis=1)
 
 
+@pytest.fixture(scope="session")
+def ref():
+    """The chapter 1 reference, solutions/mvc.py, loaded from its file: for the tests of
+    the course's own code (the fast path, the reference's accuracy), not for grading."""
+    spec = importlib.util.spec_from_file_location("reference_mvc", ROOT / "solutions" / "mvc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.fixture(params=list(CAGES), scope="module")
 def cage(request):
     """(name, V, F) for every course cage."""
     V, F = CAGES[request.param]
     return request.param, V, F
+
+
+#: Bad cages, each an edit of a valid (V, F), with a fragment of the error that names it.
+BAD_CAGES = {
+    "not closed": (lambda V, F: (V, F[1:]), "not closed"),
+    "not manifold": (lambda V, F: (V, np.vstack([F, F[:2]])), "not manifold"),
+    "not consistently oriented": (lambda V, F: (V, np.vstack([F[:1, ::-1], F[1:]])),
+                                  "not consistently oriented"),
+    "degenerate triangle": (lambda V, F: (np.vstack([V, V[F[0, 0]]]), np.vstack(
+        [F[1:], [[F[0, 0], F[0, 1], len(V)], [len(V), F[0, 1], F[0, 2]]]])), "degenerate"),
+    "2-D vertices": (lambda V, F: (V[:, :2], F), "must have shape"),
+    "float faces": (lambda V, F: (V, F.astype(float)), "integer array"),
+    "NaN vertex": (lambda V, F: (np.where(np.arange(len(V))[:, None] == 3, np.nan, V), F), "NaN"),
+    "index out of range": (lambda V, F: (V, np.where(F == 0, len(V) + 5, F)), "indexes vertices"),
+    "unused vertex": (lambda V, F: (np.vstack([V, [9.0, 9, 9]]), F), "belongs to no triangle"),
+    "too small": (lambda V, F: (V[:3], F[:1]), "at least 4"),
+}
+
+#: Bad query points, with a fragment of the error that names the problem.
+BAD_POINTS = {
+    "wrong shape": (np.zeros((4, 2)), "must have shape"),
+    "1-D": (np.zeros(3), "must have shape"),
+    "NaN": (np.array([[0.0, np.nan, 0]]), "NaN"),
+    "infinity": (np.array([[0.0, np.inf, 0]]), "infinity"),
+    "strings": (np.array([["a", "b", "c"]]), "real numbers"),
+}
+
+
+def convex_hull_cage(seed, n, stretch=False):
+    """The convex hull of n random points as a cage (V, F), faces turned outward; with
+    ``stretch`` the points lie near an ellipsoid of random axes (thin hulls, slivers)."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(size=(n, 3))
+    if stretch:
+        X = X / np.linalg.norm(X, axis=1, keepdims=True) * rng.uniform(0.7, 1.0, size=(n, 1)) \
+            * rng.uniform(0.3, 3.0, size=3)
+    hull = ConvexHull(X)
+    used = np.unique(hull.simplices)
+    remap = np.full(n, -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    V, F = X[used], remap[hull.simplices]
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    inward = np.einsum("ij,ij->i", np.cross(B - A, C - A), A - V.mean(0)) < 0
+    F[inward] = F[inward][:, ::-1]
+    return V, F

@@ -10,20 +10,17 @@ accuracy (2e-15 r, tests/tooling/test_reference_mvc.py).
 """
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numba
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
-from scipy.spatial import ConvexHull
 
 from cagelab import CageError, as_cage, box_cage, grid_box_cage, icosphere_cage, l_cage, notched_box_cage
 from cagelab import fast_mvc
 from cagelab.fast_mvc import mean_value_coordinates_fast
 
-ROOT = Path(__file__).resolve().parent.parent
+from .conftest import BAD_CAGES, BAD_POINTS, convex_hull_cage
+
 TOL = 1e-12
 
 CAGES = {
@@ -34,15 +31,6 @@ CAGES = {
     "notched box": notched_box_cage(),
     "icosphere 2": icosphere_cage(2),
 }
-
-
-@pytest.fixture(scope="module")
-def ref():
-    """solutions/mvc.py, loaded from its file (it is not a package)."""
-    spec = importlib.util.spec_from_file_location("reference_mvc_for_fast", ROOT / "solutions" / "mvc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def size(V):
@@ -170,20 +158,9 @@ def test_random_points_near_the_cage(ref, name, face, bary, offset, along):
 
 
 def convex_cage(seed, n):
-    """Convex hull of n random points near a sphere (stretched at random), triangles
-    turned outward; None when the hull is not a valid cage."""
-    rng = np.random.default_rng(seed)
-    X = unit(rng.normal(size=(n, 3))) * rng.uniform(0.7, 1.0, size=(n, 1)) * rng.uniform(0.3, 3.0, size=3)
-    hull = ConvexHull(X)
-    used = np.unique(hull.simplices)
-    remap = np.full(n, -1)
-    remap[used] = np.arange(len(used))
-    V, F = X[used], remap[hull.simplices]
-    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    inward = np.einsum("ij,ij->i", np.cross(B - A, C - A), A - V.mean(0)) < 0
-    F[inward] = F[inward][:, ::-1]
+    """A stretched random convex hull, or None when it is not a valid cage."""
     try:
-        return as_cage(V, F, require_outward=True)
+        return as_cage(*convex_hull_cage(seed, n, stretch=True), require_outward=True)
     except CageError:
         return None
 
@@ -206,28 +183,6 @@ def test_random_convex_cages(ref, seed, n, points):
 
 # --- errors, threads, shapes -------------------------------------------------------------------
 
-BAD_CAGES = {
-    "not closed": lambda V, F: (V, F[1:]),
-    "not manifold": lambda V, F: (V, np.vstack([F, F[:2]])),
-    "not consistently oriented": lambda V, F: (V, np.vstack([F[:1, ::-1], F[1:]])),
-    "degenerate": lambda V, F: (np.vstack([V, V[F[0, 0]]]),
-                                np.vstack([F[1:], [[F[0, 0], F[0, 1], len(V)], [len(V), F[0, 1], F[0, 2]]]])),
-    "wrong shape": lambda V, F: (V[:, :2], F),
-    "float faces": lambda V, F: (V, F.astype(float)),
-    "NaN vertex": lambda V, F: (np.where(np.arange(len(V))[:, None] == 3, np.nan, V), F),
-    "index out of range": lambda V, F: (V, np.where(F == 0, len(V) + 5, F)),
-    "unused vertex": lambda V, F: (np.vstack([V, [9.0, 9, 9]]), F),
-    "too small": lambda V, F: (V[:3], F[:1]),
-}
-BAD_POINTS = {
-    "wrong shape": np.zeros((4, 2)),
-    "NaN": np.array([[0.0, np.nan, 0]]),
-    "infinity": np.array([[0.0, np.inf, 0]]),
-    "strings": np.array([["a", "b", "c"]]),
-    "1-D": np.zeros(3),
-}
-
-
 def error_of(function, *args):
     with pytest.raises(CageError) as info:
         function(*args)
@@ -236,7 +191,7 @@ def error_of(function, *args):
 
 @pytest.mark.parametrize("problem", list(BAD_CAGES))
 def test_same_error_for_a_bad_cage(ref, problem):
-    V, F = BAD_CAGES[problem](*box_cage())
+    V, F = BAD_CAGES[problem][0](*box_cage())
     P = np.zeros((2, 3))
     assert error_of(mean_value_coordinates_fast, P, V, F) == error_of(ref.mean_value_coordinates, P, V, F)
 
@@ -244,7 +199,7 @@ def test_same_error_for_a_bad_cage(ref, problem):
 @pytest.mark.parametrize("problem", list(BAD_POINTS))
 def test_same_error_for_bad_points(ref, problem):
     V, F = box_cage()
-    P = BAD_POINTS[problem]
+    P = BAD_POINTS[problem][0]
     assert error_of(mean_value_coordinates_fast, P, V, F) == error_of(ref.mean_value_coordinates, P, V, F)
 
 

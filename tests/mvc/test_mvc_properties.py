@@ -45,24 +45,25 @@ def test_partition_of_unity(impl):
     each_cage(test)
 
 
+def check_reproduction(impl, where, sample):
+    """Linear reproduction at 200 points from ``sample(V, F, n)`` on every cage."""
+    def test(name, V, F):
+        P = sample(V, F, 200)
+        W = mvc(impl, P, V, F)
+        check_close(f"linear reproduction {where}", (W @ V) / size(V), P / size(V), TOL, points=P)
+    each_cage(test)
+
+
 @ex("1.4", points=1)
 def test_linear_reproduction_inside(impl):
     """sum_i lambda_i(p) v_i = p inside every cage (1e-10 of the cage size)."""
-    def test(name, V, F):
-        P = inside_points(V, F, 200)
-        W = mvc(impl, P, V, F)
-        check_close("linear reproduction inside", (W @ V) / size(V), P / size(V), TOL, points=P)
-    each_cage(test)
+    check_reproduction(impl, "inside", inside_points)
 
 
 @ex("1.4", points=1)
 def test_linear_reproduction_outside(impl):
     """MVC are defined everywhere: linear reproduction holds outside too (1e-10)."""
-    def test(name, V, F):
-        P = outside_points(V, F, 200)
-        W = mvc(impl, P, V, F)
-        check_close("linear reproduction outside", (W @ V) / size(V), P / size(V), TOL, points=P)
-    each_cage(test)
+    check_reproduction(impl, "outside", outside_points)
 
 
 @ex("1.4", points=1)

@@ -6,19 +6,9 @@ import numpy as np
 import pytest
 
 from cagelab import CageError, box_cage, icosphere_cage, l_cage
-from cagelab.exercises import ROOT
 
-from ..conftest import CAGES, face_normals
+from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, face_normals
 
-
-
-@pytest.fixture(scope="module")
-def ref():
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("reference_mvc", ROOT / "solutions" / "mvc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def reproduction_error(ref, P, V, F):
@@ -68,34 +58,19 @@ def test_near_edges(ref, name):
     assert reproduction_error(ref, np.vstack(P), V, F) < 1e-12
 
 
-BAD_CAGES = {
-    "not closed": lambda V, F: (V, F[1:]),
-    "not manifold": lambda V, F: (V, np.vstack([F, F[:2]])),
-    "not consistently oriented": lambda V, F: (V, np.vstack([F[:1, ::-1], F[1:]])),
-    "degenerate": lambda V, F: (np.vstack([V, V[F[0, 0]]]), np.vstack([F[1:], [[F[0, 0], F[0, 1], len(V)], [len(V), F[0, 1], F[0, 2]]]])),
-    "must have shape": lambda V, F: (V[:, :2], F),
-    "integer array": lambda V, F: (V, F.astype(float)),
-    "NaN": lambda V, F: (np.where(np.arange(len(V))[:, None] == 3, np.nan, V), F),
-    "indexes vertices": lambda V, F: (V, np.where(F == 0, len(V) + 5, F)),
-    "belongs to no triangle": lambda V, F: (np.vstack([V, [9.0, 9, 9]]), F),
-}
-
-
 @pytest.mark.parametrize("problem", list(BAD_CAGES))
 def test_bad_cages_are_named(ref, problem):
-    V, F = box_cage()
-    V2, F2 = BAD_CAGES[problem](V, F)
-    with pytest.raises(CageError, match=problem):
-        ref.mean_value_coordinates(np.zeros((2, 3)), V2, F2)
+    edit, message = BAD_CAGES[problem]
+    V, F = edit(*box_cage())
+    with pytest.raises(CageError, match=message):
+        ref.mean_value_coordinates(np.zeros((2, 3)), V, F)
 
 
-@pytest.mark.parametrize("P, problem", [(np.zeros((4, 2)), "must have shape"),
-                                        (np.array([[0.0, np.nan, 0]]), "NaN"),
-                                        (np.array([["a", "b", "c"]]), "real numbers")])
-def test_bad_points_are_named(ref, P, problem):
-    V, F = box_cage()
-    with pytest.raises(CageError, match=problem):
-        ref.mean_value_coordinates(P, V, F)
+@pytest.mark.parametrize("problem", list(BAD_POINTS))
+def test_bad_points_are_named(ref, problem):
+    P, message = BAD_POINTS[problem]
+    with pytest.raises(CageError, match=message):
+        ref.mean_value_coordinates(P, *box_cage())
 
 
 def test_inward_faces_are_fine_for_mvc(ref):
