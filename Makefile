@@ -8,7 +8,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: book test check slides bench clean
+.PHONY: book test check lab slides bench clean
 
 $(STAMP): requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,9 @@ book: $(STAMP)
 
 check: $(STAMP)
 	$(BIN)/cagelab check
+
+lab: $(STAMP)
+	$(BIN)/jupyter lab chapters/
 
 slides: $(STAMP)
 	$(BIN)/cagelab slides
