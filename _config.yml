@@ -21,6 +21,10 @@ exclude_patterns:
   - benchmarks
   - cagelab
   - "*.egg-info"
+  - .pytest_cache
+  - .hypothesis
+  - grades
+  - release
 
 # Execution: every build runs every notebook, and a cell that raises fails the build
 # (`raise_on_error` maps to MyST-NB's nb_execution_raise_on_error; without it an error is
