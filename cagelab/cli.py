@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -51,15 +52,21 @@ def _check(args):
 
 
 def _grade(args):
-    from cagelab.autograder.run import (find_submissions, gradescope_results, run_tests, score,
-                                        write_gradebook)
+    from cagelab.autograder.run import (failed_submission, find_submissions, gradescope_results,
+                                        run_tests, score, write_gradebook)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     graded = {}
     for name, directory in find_submissions(args.submissions).items():
-        results = run_tests(directory, hidden=not args.no_hidden)
         (out / name).mkdir(exist_ok=True)
-        payload = gradescope_results(results)
+        try:
+            results = run_tests(directory, hidden=not args.no_hidden, timeout=args.timeout)
+            payload = gradescope_results(results) if results else failed_submission("no graded test ran")
+        except (RuntimeError, subprocess.TimeoutExpired) as e:
+            # A submission that kills or hangs the test process gets zero, with the reason,
+            # and the class's grading goes on.
+            reason = f"timed out after {args.timeout:g} s" if isinstance(e, subprocess.TimeoutExpired) else str(e)
+            results, payload = [], failed_submission(reason)
         (out / name / "results.json").write_text(json.dumps(payload, indent=1))
         graded[name] = score(results)
         print(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> {out / name / 'results.json'}")
@@ -100,6 +107,7 @@ def main(argv=None):
     p.add_argument("submissions", nargs="+", help="submission directories, or folders of them")
     p.add_argument("--out", default="grades", help="output directory (default: grades/)")
     p.add_argument("--no-hidden", action="store_true", help="leave the hidden tests out")
+    p.add_argument("--timeout", type=float, default=900, help="seconds allowed per submission (default 900)")
     p.set_defaults(run=_grade)
 
     p = sub.add_parser("release", help="write the student version of the course")

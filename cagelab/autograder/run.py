@@ -16,8 +16,8 @@ from pathlib import Path
 
 from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises
 
-__all__ = ["run_tests", "score", "format_table", "gradescope_results", "write_gradebook",
-           "find_submissions"]
+__all__ = ["run_tests", "score", "format_table", "gradescope_results", "failed_submission",
+           "write_gradebook", "find_submissions"]
 
 
 def _chapter_test_dirs(chapters):
@@ -109,6 +109,16 @@ def gradescope_results(results):
     return {"score": sum(t["score"] for t in tests),
             "max_score": sum(t["max_score"] for t in tests),
             "visibility": "visible", "stdout_visibility": "hidden", "tests": tests}
+
+
+def failed_submission(reason):
+    """The Gradescope ``results.json`` of a submission whose tests could not run: zero
+    points out of every exercise's, and the reason."""
+    maximum = sum(e.points for c in CHAPTER_MODULES if (ROOT / "solutions" / f"{c}.py").exists()
+                  for e in list_exercises(c))
+    return {"score": 0.0, "max_score": float(maximum), "visibility": "visible",
+            "stdout_visibility": "hidden", "output": f"The autograder could not run: {reason}",
+            "tests": []}
 
 
 def write_gradebook(path, graded):

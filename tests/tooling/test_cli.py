@@ -129,3 +129,30 @@ def test_the_release_works_for_a_student(tmp_path):
     assert "Exercise 1.4 (mean_value_coordinates)" in proc.stdout
     proc = subprocess.run([*CAGELAB, "sync"], cwd=out, capture_output=True, text=True, env=env, timeout=60)
     assert proc.returncode == 0 and "student" in proc.stdout
+
+
+def test_grading_survives_broken_submissions(tmp_path):
+    """A submission that does not import, one that kills the test process and one that
+    hangs get zero with the reason; the others are still graded."""
+    cls = tmp_path / "class"
+    shutil.copytree(ROOT / "solutions", cls / "good")
+    (cls / "syntax").mkdir()
+    (cls / "syntax" / "mvc.py").write_text("def mean_value_coordinates(P, V, F)\n    return 1\n")
+    (cls / "exits").mkdir()
+    (cls / "exits" / "mvc.py").write_text("import os\nos._exit(3)\n")
+    hangs = tmp_path / "hangs"
+    hangs.mkdir()
+    (hangs / "mvc.py").write_text("while True:\n    pass\n")
+    proc = run("grade", str(cls), "--out", str(tmp_path / "grades"))
+    assert proc.returncode == 0, proc.stderr
+    proc = run("grade", str(hangs), "--out", str(tmp_path / "grades"), "--timeout", "5")
+    assert proc.returncode == 0, proc.stderr
+    total = sum(e.points for e in list_exercises("mvc"))
+    results = {name: json.loads((tmp_path / "grades" / name / "results.json").read_text())
+               for name in ["good", "syntax", "exits", "hangs"]}
+    assert results["good"]["score"] == total
+    for name in ["syntax", "exits", "hangs"]:
+        assert results[name]["score"] == 0 and results[name]["max_score"] == total, name
+    assert "SyntaxError" in json.dumps(results["syntax"])
+    assert "could not run" in results["exits"]["output"]
+    assert "timed out" in results["hangs"]["output"]
