@@ -130,11 +130,11 @@ def triangle_weights(d, U, theta):
 
     Hint (a challenge, worth one point of exercise 1.4): close to the triangle's plane,
     ``c_i`` tends to +-1 and the numerator to zero, and the formula above loses up to half
-    of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients: ``s_i = det / (sin(theta_{i+1})
-    sin(theta_{i-1}))`` (the spherical law of sines), ``c_i`` from the normals of the sides'
-    great circles, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``, and the small angle sums
-    ``theta_{i+1} + theta_{i-1} - theta_i`` from ``sin(h - theta_i) = sin(theta_{i+1})
-    sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
+    of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients:
+    ``s_i = det / (sin(theta_{i+1}) sin(theta_{i-1}))`` (the spherical law of sines),
+    ``c_i`` from the normals of the sides' great circles, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``,
+    and the small angle sums ``theta_{i+1} + theta_{i-1} - theta_i`` from
+    ``sin(h - theta_i) = sin(theta_{i+1}) sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
     """
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 1.2 (triangle_weights): one triangle's weights for a point off the triangle")
@@ -250,8 +250,11 @@ def mean_value_coordinates(P, V, F):
 
     Hints: treat, per point, three cases in this order: on a cage vertex (the unit row
     ``e_i``), on a cage triangle (:func:`on_triangle_weights`, detected by a vanishing
-    determinant and ``pi - h < ON_TRIANGLE_EPS``), and everywhere else (:func:`triangle_weights` summed per
-    vertex, then normalised). Process the points in chunks so that memory stays bounded.
+    determinant and ``pi - h < ON_TRIANGLE_EPS``), and everywhere else
+    (:func:`triangle_weights` summed per vertex, then normalised). Process the points in
+    chunks so that memory stays bounded. (The reference also integrates small far
+    triangles by quadrature, :func:`far_triangle_weights`, where the weights of a point
+    outside the cage cancel: the graded tests do not require it.)
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
