@@ -290,14 +290,17 @@ def test_to_polydata_keeps_the_mesh():
     assert np.array_equal(mesh.faces.reshape(-1, 4)[:, 1:], F)
 
 
-def test_set_backend_falls_back_to_static_without_trame(capsys):
+def test_set_backend_trame_when_installed():
     from cagelab import plotting
 
-    try:
-        import trame  # noqa: F401
-        pytest.skip("trame is installed")
-    except ImportError:
-        pass
+    assert plotting.set_backend("trame") == "trame"      # pinned in requirements.txt
+    assert plotting.set_backend("static") == "static"
+
+
+def test_set_backend_falls_back_to_static_without_trame(capsys, monkeypatch):
+    from cagelab import plotting
+
+    monkeypatch.setitem(sys.modules, "trame", None)         # as if it were not installed
     assert plotting.set_backend("trame") == "static"
     assert "trame" in capsys.readouterr().err
     assert plotting.set_backend("static") == "static"
