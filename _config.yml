@@ -3,7 +3,7 @@
 
 title: Cage-based deformation
 author: The cagelab course authors
-copyright: "2025"
+copyright: "2026"
 logo: ""
 
 # Only the book pages are built: the pages listed in _toc.yml, nothing else of the repository.
