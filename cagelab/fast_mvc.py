@@ -21,7 +21,9 @@ computed twice or in vain:
   per vertex (m per point), not once per triangle corner (3 t per point);
 * what a point sees of an edge (the angle ``theta`` it subtends, its sine, the normal of
   its great circle) depends on the edge only, so it is computed once per edge: a closed
-  cage has 3 t / 2 edges, half of the reference's 3 t ``atan2`` calls;
+  cage has 3 t / 2 edges, half of the reference's 3 t ``atan2`` calls; the determinant
+  ``u_0 . (u_1 x u_2)`` of a triangle reuses the normal of the edge opposite corner 0
+  (the same products as the reference's ``np.cross``, up to an exact change of sign);
 * of the two ways to get ``D_i = theta_{i+1} + theta_{i-1} - theta_i`` the reference
   computes both and keeps one; here the ``asin`` (and ``sin h``) is evaluated only when
   the plain subtraction is not accurate enough (``D_i < 0.1``).
@@ -188,16 +190,6 @@ def _edge_quantities(U, edges, theta, sin_t, normal):
 
 
 @njit(**_JIT)
-def _spherical_determinant(U, i0, i1, i2):
-    """``det[u0, u1, u2] = u0 . (u1 x u2)``, with the products of ``np.cross`` and the sum
-    in ``np.einsum``'s order (see :func:`_dot`), so the in-plane tests decide alike."""
-    cx = U[i1, 1] * U[i2, 2] - U[i1, 2] * U[i2, 1]
-    cy = U[i1, 2] * U[i2, 0] - U[i1, 0] * U[i2, 2]
-    cz = U[i1, 0] * U[i2, 1] - U[i1, 1] * U[i2, 0]
-    return (U[i0, 0] * cx + U[i0, 2] * cz) + U[i0, 1] * cy
-
-
-@njit(**_JIT)
 def _dot(A, i, B, j):
     """``A[i] . B[j]`` for 3-vectors. numpy's ``einsum("...k,...k->...")`` (which the
     reference uses for norms, determinants and dots) adds the three products as
@@ -334,7 +326,10 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
         e0, e1, e2 = tri_edges[j, 0], tri_edges[j, 1], tri_edges[j, 2]   # edge opposite corner i
         th0, th1, th2 = theta[e0], theta[e1], theta[e2]
         st0, st1, st2 = sin_t[e0], sin_t[e1], sin_t[e2]
-        det = _spherical_determinant(U, i0, i1, i2)
+        # det[u0, u1, u2] = u0 . (u1 x u2), and u1 x u2 is the normal of the edge opposite
+        # corner 0 times its sign: the same products as the reference's np.cross, already
+        # computed per edge (a change of sign is exact, so the bits are the reference's).
+        det = tri_sign[j, 0] * _dot(U, i0, normal, e0)
         h = 0.5 * (th0 + th1 + th2)
         if abs(det) <= IN_PLANE_EPS:
             if math.pi - h < ON_TRIANGLE_EPS:
