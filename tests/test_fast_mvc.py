@@ -1,8 +1,9 @@
 """The numba fast path ``cagelab.fast_mvc`` against the reference ``solutions/mvc.py``.
 
-The fast path computes the reference's formulas in the reference's order, so the two agree
-to 1e-12 (max abs difference of the weights) everywhere the reference's own rounding does
-not get magnified: on every course cage, at the hard points (on and near vertices, edges
+The fast path computes the reference's formulas in the reference's order (with its own
+atan2, asin and quadrature sums, which differ in the last bit), so the two agree to 1e-12
+(max abs difference of the weights) everywhere the reference's own rounding does not get
+magnified: on every course cage, at the hard points (on and near vertices, edges
 and faces, in a face's plane outside it, inside, outside, up to 20 cage diagonals away),
 at hypothesis-generated points, and on random convex cages. Farther away the weights grow
 like the distance r and cancel; there the check is relative, like the reference's own
