@@ -36,19 +36,15 @@ add. (Measured: one reciprocal per vertex, per ``q_i`` and per ``det`` instead o
 divisions a triangle gained 2-5% and moved the worst difference from the reference at the
 tests' hard points from 4.6e-13 to 6.3e-13, too close to 1e-12 for that gain.)
 
-Three functions differ in their last bits from the reference's: ``asin`` and the
+Two functions differ in their last bits from the reference's: ``asin`` and the
 quadrature's sums (numpy's vectorised ``arcsin`` and the C library's disagree in the last
-bit for about one argument in ten), and ``atan2``: the C library's took a third of the
-time (about 20 ns a call), so the angle of an edge comes from fdlibm's ``atan``
-(:func:`_atan2_nonnegative`, about 6 ns, within 2 ulp of the C library, different in the
-last bit for about one edge in eleven). Such last-bit differences in the angles are not
-magnified: the worst difference at the hard points stays what it was with the C
-library's ``atan2`` (4.6e-13, 20 diagonals from the box cage, where the quadrature's sums
-dominate). ``sin theta`` comes from the chords ``l = |a - b|``, ``k = |a + b|`` that give
-``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate near pi.
+bit for about one argument in ten). ``sin theta`` comes from the chords ``l = |a - b|``,
+``k = |a + b|`` that give ``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate
+near pi.
 
-The time goes to the edges (two ``sqrt`` and an ``atan``), the vertices and the arithmetic
-of the triangles, in comparable parts: see ``benchmarks/bench_mvc.py``.
+The time goes to the edges (two ``sqrt`` and the C library's ``atan2``, about a third of
+the total), the vertices and the arithmetic of the triangles: see
+``benchmarks/bench_mvc.py``.
 
 Memory: the output (n, m) and, per thread, scratch of O(m + t) numbers. The threads
 (``prange``) share the points out; every point is computed by the same operations
@@ -94,51 +90,6 @@ FAR_ORDER = 10
 _JIT = dict(cache=True, fastmath=False, error_model="numpy")
 
 
-# fdlibm's atan (s_atan.c, Sun Microsystems 1993, freely redistributable): on [0, 1] an
-# argument reduction to |x| < 7/16 and an odd polynomial of degree 23, error below 1 ulp.
-_ATAN_HI = (4.63647609000806093515e-01, 7.85398163397448278999e-01)      # atan(1/2), atan(1)
-_ATAN_LO = (2.26987774529616870924e-17, 3.06161699786838301793e-17)      # their rounding
-_HALF_PI_HI = 1.57079632679489655800e+00
-_HALF_PI_LO = 6.12323399573676603587e-17
-_AT0, _AT1, _AT2 = 3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01
-_AT3, _AT4, _AT5 = -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02
-_AT6, _AT7, _AT8 = 6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02
-_AT9, _AT10 = -3.65315727442169155270e-02, 1.62858201153657823623e-02
-
-
-@njit(**_JIT)
-def _atan_unit(x):
-    """``atan(x)`` for x in [0, 1] (fdlibm's reduction and polynomial): below 1 ulp."""
-    if x < 0.4375:
-        k = -1
-    elif x < 0.6875:
-        k = 0
-        x = (2.0 * x - 1.0) / (2.0 + x)                 # atan(x) = atan(1/2) + atan(x')
-    else:
-        k = 1
-        x = (x - 1.0) / (x + 1.0)                       # atan(x) = atan(1) + atan(x')
-    z = x * x
-    w = z * z
-    s1 = z * (_AT0 + w * (_AT2 + w * (_AT4 + w * (_AT6 + w * (_AT8 + w * _AT10)))))
-    s2 = w * (_AT1 + w * (_AT3 + w * (_AT5 + w * (_AT7 + w * _AT9))))
-    if k < 0:
-        return x - x * (s1 + s2)
-    return _ATAN_HI[k] - ((x * (s1 + s2) - _ATAN_LO[k]) - x)
-
-
-@njit(**_JIT)
-def _atan2_nonnegative(y, x):
-    """``atan2(y, x)`` for y, x >= 0, not both zero (NaN gives NaN): within 2 ulp of the
-    C library's (one rounded division and :func:`_atan_unit`), about three times faster.
-    The C library's ``atan2``, once per edge, was a third of the total time. Above the
-    diagonal ``atan2(y, x) = pi/2 - atan(x / y)``, with pi/2 in two parts so that angles
-    near pi/2 (theta near pi: a point near an edge) keep their digits."""
-    if y <= x:
-        return _atan_unit(y / x)
-    t = _atan_unit(x / y)                               # atan2(y, x) = pi/2 - atan(x / y)
-    return _HALF_PI_HI - (t - _HALF_PI_LO)
-
-
 @njit(**_JIT)
 def _distances_and_directions(px, py, pz, V, E, d, U):
     """``E[v] = V[v] - p``, ``d[v] = |E[v]|`` and ``U[v] = E[v] / d[v]`` for every cage
@@ -163,8 +114,7 @@ def _edge_quantities(U, edges, theta, sin_t, normal):
     sine, and the normal ``u_a x u_b`` of the edge's great circle.
 
     ``theta = 2 atan2(|u_a - u_b|, |u_a + u_b|)`` as in the reference's
-    ``triangle_angles`` (with :func:`_atan2_nonnegative` for the C library's ``atan2``),
-    accurate at every angle (``2 asin(l / 2)`` is not near pi). The
+    ``triangle_angles``, accurate at every angle (``2 asin(l / 2)`` is not near pi). The
     reference evaluates each of these three times per triangle corner; they depend on the
     edge only, so here they are evaluated once per edge: a cage has 3 t / 2 edges.
     Swapping a and b changes no bit of ``theta`` or ``sin_t`` (the squares are the same)
@@ -178,7 +128,7 @@ def _edge_quantities(U, edges, theta, sin_t, normal):
         px, py, pz = ax + bx, ay + by, az + bz
         chord = math.sqrt((mx * mx + mz * mz) + my * my)          # |a - b| = 2 sin(theta / 2)
         cochord = math.sqrt((px * px + pz * pz) + py * py)        # |a + b| = 2 cos(theta / 2)
-        th = 2.0 * _atan2_nonnegative(chord, cochord)
+        th = 2.0 * math.atan2(chord, cochord)
         theta[e] = th
         # sin(theta) from the chords, as the reference does: 2 l k / (l^2 + k^2) is
         # 2 sin(theta/2) cos(theta/2) with l^2 + k^2 = 4, and unlike sin of the rounded theta

@@ -1,7 +1,7 @@
 """The numba fast path ``cagelab.fast_mvc`` against the reference ``solutions/mvc.py``.
 
-The fast path computes the reference's formulas in the reference's order (with its own
-atan2, asin and quadrature sums, which differ in the last bit), so the two agree to 1e-12
+The fast path computes the reference's formulas in the reference's order (the C library's
+asin and its own quadrature sums differ in the last bit), so the two agree to 1e-12
 (max abs difference of the weights) everywhere the reference's own rounding does not get
 magnified: on every course cage, at the hard points (on and near vertices, edges
 and faces, in a face's plane outside it, inside, outside, up to 20 cage diagonals away),
@@ -265,18 +265,3 @@ def test_edges_and_their_orientation():
         second = np.where(tri_sign[:, i] > 0, ends[:, 1], ends[:, 0])
         np.testing.assert_array_equal(first, F[:, nxt])
         np.testing.assert_array_equal(second, F[:, prv])
-
-
-def test_atan2_of_the_edges_is_within_two_ulp_of_numpys():
-    """The fast path's own atan2 (fdlibm's atan) for the chords of edges seen under any
-    angle, including nearly 0 and nearly pi, and for the exact ends."""
-    rng = np.random.default_rng(1)
-    theta = np.concatenate([rng.uniform(0, np.pi, 20000), np.pi - 10.0 ** rng.uniform(-17, 0, 5000),
-                            10.0 ** rng.uniform(-300, 0, 5000), [0.0, np.pi / 2, np.pi]])
-    y, x = 2 * np.sin(theta / 2), np.abs(2 * np.cos(theta / 2))
-    mine = np.array([fast_mvc._atan2_nonnegative(a, b) for a, b in zip(y, x)])
-    expected = np.arctan2(y, x)
-    assert (np.abs(mine - expected) <= 2 * np.spacing(expected)).all()
-    assert fast_mvc._atan2_nonnegative(0.0, 2.0) == 0.0
-    assert fast_mvc._atan2_nonnegative(2.0, 0.0) == np.pi / 2
-    assert np.isnan(fast_mvc._atan2_nonnegative(np.nan, 1.0))
