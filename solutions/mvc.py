@@ -325,11 +325,13 @@ def _mvc_chunk(P, V, F, S, vertex_tol):
     # that cancellation magnifies the closed form's rounding in small triangles: integrate
     # those again, accurately, for the points where it matters.
     cancelling = np.abs(w).sum(axis=(1, 2)) > CANCELLATION * np.abs(w.sum(axis=(1, 2)))
-    longest_edge = _norm(E[..., NEXT, :] - E[..., PREV, :]).max(axis=-1)     # (k, t)
-    far = longest_edge < FAR_RATIO * d.min(axis=-1)
-    redo = cancelling[:, None] & far & (w != 0).any(axis=-1)
-    if redo.any():
-        w[redo] = far_triangle_weights(E[redo])
+    outside = np.flatnonzero(cancelling)
+    if outside.size:
+        Er, wr = E[outside], w[outside]                            # (r, t, 3, 3), (r, t, 3)
+        longest_edge = _norm(Er[..., NEXT, :] - Er[..., PREV, :]).max(axis=-1)
+        redo = (longest_edge < FAR_RATIO * d[outside].min(axis=-1)) & (wr != 0).any(axis=-1)
+        wr[redo] = far_triangle_weights(Er[redo])
+        w[outside] = wr
     W = (S.T @ w.reshape(k, -1).T).T                     # sum per cage vertex: (k, m)
     W /= W.sum(axis=1, keepdims=True)
 
