@@ -1,7 +1,7 @@
 """A compiled fast path for chapter 1's mean value coordinates.
 
 Read this beside ``solutions/mvc.py``: :func:`mean_value_coordinates_fast` computes the
-same numbers (to 1e-12, see ``tests/test_fast_mvc.py``) with the same formulas, the same
+same numbers (to 1e-12, see ``tests/tooling/test_fast_mvc.py``) with the same formulas, the same
 thresholds and the same order of special cases:
 
 1. on a cage vertex (``d_i < ON_VERTEX_EPS * cage_scale(V)``): the unit row ``e_i``;
@@ -68,7 +68,7 @@ __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
            "FAR_ORDER"]
 
 #: The reference's thresholds, repeated here (cagelab does not import solutions/);
-#: ``tests/test_fast_mvc.py`` checks that they are the same as in ``solutions/mvc.py``.
+#: ``tests/tooling/test_fast_mvc.py`` checks that they are the same as in ``solutions/mvc.py``.
 ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
@@ -144,7 +144,7 @@ def _dot(A, i, B, j):
     """``A[i] . B[j]`` for 3-vectors. numpy's ``einsum("...k,...k->...")`` (which the
     reference uses for norms, determinants and dots) adds the three products as
     ``(x + z) + y`` (numpy 2.4 on x86-64: it works on pairs of numbers); the same order
-    here makes the results identical to the last bit (``tests/test_fast_mvc.py`` checks
+    here makes the results identical to the last bit (``tests/tooling/test_fast_mvc.py`` checks
     it), which matters where the reference itself is sensitive, as close to an edge, and
     for the in-plane tests."""
     return (A[i, 0] * B[j, 0] + A[i, 2] * B[j, 2]) + A[i, 1] * B[j, 1]

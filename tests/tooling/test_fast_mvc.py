@@ -20,7 +20,7 @@ from cagelab import CageError, as_cage, box_cage, grid_box_cage, icosphere_cage,
 from cagelab import fast_mvc
 from cagelab.fast_mvc import mean_value_coordinates_fast
 
-from .conftest import BAD_CAGES, BAD_POINTS, convex_hull_cage
+from ..conftest import BAD_CAGES, BAD_POINTS, convex_hull_cage
 
 TOL = 1e-12
 
