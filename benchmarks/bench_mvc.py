@@ -47,7 +47,7 @@ sys.path.insert(0, str(HERE))
 
 import numba                                                  # noqa: E402
 
-from cagelab import grid_box_cage, icosphere_cage, icosphere_inradius   # noqa: E402
+from cagelab import icosphere_cage, icosphere_inradius   # noqa: E402
 from cagelab.fast_mvc import mean_value_coordinates_fast    # noqa: E402
 from lecture_listing import listing_mvc                       # noqa: E402
 

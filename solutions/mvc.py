@@ -314,7 +314,7 @@ def mean_value_coordinates(P, V, F):
 ### BEGIN SOLUTION
 def _mvc_chunk(P, V, F, S, vertex_tol):
     """Mean value coordinates of a chunk of points: P (k, 3) -> (k, m)."""
-    k, m = len(P), len(V)
+    k = len(P)
     E = V[F][None, :, :, :] - P[:, None, None, :]        # (k, t, 3, 3) corner - eta
     d = _norm(E)                                         # (k, t, 3)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -34,11 +34,6 @@ def course_cages():
 CAGES = course_cages()
 
 
-def triangle_corners(V, F):
-    """(t, 3, 3): the corners of every cage triangle."""
-    return V[F]
-
-
 def face_normals(V, F):
     """(t, 3) unit normals, outward for counter-clockwise faces."""
     A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
@@ -88,13 +83,6 @@ def ref():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-@pytest.fixture(params=list(CAGES), scope="module")
-def cage(request):
-    """(name, V, F) for every course cage."""
-    V, F = CAGES[request.param]
-    return request.param, V, F
 
 
 #: Bad cages, each an edit of a valid (V, F), with a fragment of the error that names it.

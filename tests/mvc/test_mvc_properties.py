@@ -138,7 +138,6 @@ def _hard_points(V, F):
     N = face_normals(V, F)
     centre = V[F].mean(axis=1)
     s = size(V)
-    rng = np.random.default_rng(8)
     P = []
     for delta in [1e-4, 1e-7, 1e-10, 1e-13]:
         P.append(centre - delta * s * N)                      # just inside each face

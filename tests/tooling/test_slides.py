@@ -3,7 +3,6 @@ MathJax, nothing fetched from the network."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 
