@@ -3,8 +3,15 @@ of the lecture's listing, each written as edits of the reference.
 
 A mutant is (name, module, edits, tests it must fail). An edit is (old, new): ``old``
 must occur exactly once in the reference, so that a mutant cannot silently stop applying
-when the reference changes.
+when the reference changes; ``("REPLACE_BODY:function", body)`` replaces a function's whole
+solution block. Chapter 1's mutants are here; each later chapter keeps its own list in
+``mutants_<module>.py`` (a ``MUTANTS`` list of the same form), collected by
+:func:`all_mutants`.
 """
+import importlib
+from pathlib import Path
+
+from cagelab.exercises import CHAPTER_MODULES
 
 TEXTBOOK_TRIANGLE_WEIGHTS = '''    h = 0.5 * theta.sum(axis=-1, keepdims=True)
     sin_t = np.sin(theta)
@@ -18,7 +25,7 @@ TEXTBOOK_TRIANGLE_WEIGHTS = '''    h = 0.5 * theta.sum(axis=-1, keepdims=True)
     return np.where(flat[..., None], 0.0, w)
 '''
 
-MUTANTS = [
+MVC_MUTANTS = [
     ("determinant sign dropped", "mvc", [
         ("        s = det / q ", "        s = np.abs(det) / q "),
         ("w = numerator * sin_t / (d * det)", "w = numerator * sin_t / (d * np.abs(det))"),
@@ -76,3 +83,15 @@ def replace_solution_body(source, function, body):
     begin = source.index("### BEGIN SOLUTION\n", start) + len("### BEGIN SOLUTION\n")
     end = source.index("    ### END SOLUTION", begin)
     return source[:begin] + body + source[end:]
+
+
+def all_mutants():
+    """Chapter 1's mutants, then those of every ``mutants_<module>.py`` beside this file."""
+    mutants = list(MVC_MUTANTS)
+    for module in CHAPTER_MODULES:
+        if (Path(__file__).parent / f"mutants_{module}.py").exists():
+            mutants += importlib.import_module(f"{__package__}.mutants_{module}").MUTANTS
+    return mutants
+
+
+MUTANTS = all_mutants()

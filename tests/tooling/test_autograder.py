@@ -1,34 +1,40 @@
 """Tests of the autograder itself: the stubs score zero, the reference full marks, every
 collected wrong implementation loses the points of the property it breaks, and the
 points add up to what each exercise announces."""
+import os
 import shutil
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
 from cagelab.autograder.run import run_tests, score
-from cagelab.exercises import ROOT, list_exercises, out_of_date
+from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises, out_of_date
 
 from .mutants import MUTANTS, apply_edits
 
-CHAPTERS = ["mvc"]
+#: The chapters the reference has so far; ``CAGELAB_CHAPTERS=green,pmvc`` narrows them (and
+#: their mutants) while a chapter is being written.
+CHAPTERS = [c for c in CHAPTER_MODULES if (ROOT / "solutions" / f"{c}.py").exists()
+            and c in os.environ.get("CAGELAB_CHAPTERS", c).split(",")]
+MUTANTS = [m for m in MUTANTS if m[1] in CHAPTERS]
 
 
 @pytest.fixture(scope="module")
 def gradings(tmp_path_factory):
     """Graded records of: the reference, the stubs and every mutant (two at a time)."""
-    jobs = {"reference": ROOT / "solutions", "stubs": ROOT / "exercises"}
+    jobs = {"reference": (ROOT / "solutions", CHAPTERS), "stubs": (ROOT / "exercises", CHAPTERS)}
     for name, module, edits, _ in MUTANTS:
         directory = tmp_path_factory.mktemp("mutant")
         for path in (ROOT / "solutions").glob("*.py"):
             shutil.copy(path, directory / path.name)
         target = directory / f"{module}.py"
         target.write_text(apply_edits(target.read_text(), edits))
-        jobs[name] = directory
+        jobs[name] = (directory, [module])
     with ThreadPoolExecutor(max_workers=2) as pool:
-        # Mutants are graded on the visible tests; the reference and the stubs on all.
-        futures = {name: pool.submit(run_tests, d, CHAPTERS, hidden=name in ("reference", "stubs"))
-                   for name, d in jobs.items()}
+        # Mutants are graded on their own chapter's visible tests; the reference and the
+        # stubs on every chapter, hidden tests included.
+        futures = {name: pool.submit(run_tests, d, chapters, hidden=name in ("reference", "stubs"))
+                   for name, (d, chapters) in jobs.items()}
         return {name: f.result() for name, f in futures.items()}
 
 
@@ -64,9 +70,10 @@ def test_points_add_up(gradings, chapter):
 
 @pytest.mark.parametrize("mutant", MUTANTS, ids=[m[0] for m in MUTANTS])
 def test_mutant_loses_points(gradings, mutant):
-    name, _, _, must_fail = mutant
+    name, module, _, must_fail = mutant
     results = {r["name"].split("[")[0]: r for r in gradings[name]}
-    full = sum(r["points"] for r in gradings["reference"])
+    full = sum(r["points"] for r in gradings["reference"] if f"tests/{module}/" in r["nodeid"]
+               and not r["hidden"])
     got = sum(r["points"] for r in gradings[name] if r["passed"])
     assert got < full, f"{name}: scores full marks"
     for test in must_fail:
