@@ -35,7 +35,7 @@ slides: $(STAMP)
 	$(BIN)/cagelab slides
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_mvc.py
+	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
 	rm -rf _build .pytest_cache
