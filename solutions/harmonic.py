@@ -1,0 +1,697 @@
+"""Chapter 2: harmonic coordinates on a voxel grid.
+
+Joshi, Meyer, DeRose, Green and Sanocki (2007) define the coordinate ``h_i`` of cage vertex
+``i`` as the solution of Laplace's equation inside the cage whose value on the cage is the
+hat function of vertex ``i`` (1 at the vertex, 0 at the others, linear on each triangle).
+There is no closed form; we solve on a regular grid of nodes, spacing ``h``:
+
+1. lay a grid over the cage's bounding box, with a margin, and label every node INSIDE
+   (an unknown), BOUNDARY (outside or on the cage, but within one cell diagonal of it: a
+   known value) or OUTSIDE (unused), see :func:`classify_nodes`;
+2. give every BOUNDARY node the hat functions of the cage point closest to it
+   (:func:`boundary_values`);
+3. write the discrete Laplace equation at every INSIDE node, "each node is the average of
+   its six neighbours" (:func:`laplace_system`), and solve it for all cage vertices at once,
+   slowly by iterative averaging (:func:`iterative_averaging`, the lecture's method) or fast
+   with conjugate gradients preconditioned by one multigrid cycle (:func:`multigrid_solve`);
+4. interpolate the node values trilinearly at the query points (:func:`trilinear_weights`).
+
+The result (:func:`harmonic_coordinates`) is, up to the discretisation, non-negative, a
+partition of unity, equal to the hat functions on the cage and more local than mean value
+coordinates. Linear reproduction holds only up to the grid: a BOUNDARY node carries the
+value of a cage point up to ``sqrt(3) h`` away, so the error shrinks like ``h``.
+Harmonic coordinates are defined inside the cage only.
+
+Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles counter-clockwise seen
+from outside, ``P`` (n, 3) query points. Grid nodes are numbered in C order: node
+``(i, j, k)`` of a grid of ``shape`` (nx, ny, nz) is number ``(i * ny + j) * nz + k`` and sits
+at ``origin + h * (i, j, k)``.
+
+Library calls you may not use in these exercises: ``igl.harmonic``, ``igl.harmonic_weights``
+or any other ready-made harmonic-coordinate or Laplace solver (``pyamg`` included);
+``scipy.sparse`` and ``scipy.sparse.linalg`` building blocks are fine.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as la
+import scipy.ndimage as ndi
+import scipy.sparse as sp
+from tqdm.auto import tqdm
+
+from cagelab.geometry import winding_number
+from cagelab.validate import CageError, as_cage, as_points, cage_scale
+
+#: Node labels of :func:`classify_nodes`.
+OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
+
+#: A point this close to the cage (relative to the cage's bounding-box diagonal) is on it:
+#: it gets the hat functions exactly.
+ON_CAGE_EPS = 1e-12
+
+#: Query points and triangles handled at once by the closest-point search: bounds the
+#: temporary memory (about 400 bytes a pair).
+PAIRS_PER_CHUNK = 1 << 16
+
+#: Largest number of entries (rows x columns) of the arrays of one block of columns in
+#: :func:`multigrid_solve` (2^21 float64: 16 MB).
+BLOCK_ENTRIES = 1 << 21
+
+#: The six axis directions of a node's neighbours.
+NEIGHBOURS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
+
+
+def make_grid(V, resolution, margin=2):
+    """The grid of chapter 2 over the bounding box of the cage vertices ``V``.
+
+    The cells are cubes: ``resolution`` of them along the longest side of the bounding box,
+    as many as needed along the others, plus ``margin`` cells on every side, so that the
+    outermost nodes are outside the cage and every node next to the cage has neighbours.
+
+    Parameters
+    ----------
+    V : (m, 3) float64
+        Cage vertices.
+    resolution : int
+        Cells along the longest side of the bounding box (at least 2).
+    margin : int
+        Extra cells on each side (at least 1).
+
+    Returns
+    -------
+    origin : (3,) float64
+        Position of node (0, 0, 0).
+    h : float
+        The cells' side.
+    shape : tuple of 3 ints
+        Nodes along x, y and z.
+    """
+    if int(resolution) != resolution or resolution < 2:
+        raise CageError(f"resolution must be an integer >= 2, got {resolution!r}.")
+    if int(margin) != margin or margin < 1:
+        raise CageError(f"margin must be an integer >= 1, got {margin!r}.")
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    h = float((hi - lo).max()) / int(resolution)
+    cells = np.ceil((hi - lo) / h - 1e-9).astype(int)
+    shape = tuple(int(c) + 1 + 2 * int(margin) for c in cells)
+    return lo - margin * h, h, shape
+
+
+def node_positions(origin, h, shape, index=None):
+    """Positions of grid nodes: (N, 3) for all N = nx ny nz nodes in C order, or (k, 3) for
+    the flat node numbers ``index`` (k,)."""
+    if index is None:
+        index = np.arange(int(np.prod(shape)))
+    ijk = np.stack(np.unravel_index(index, shape), axis=1)
+    return np.asarray(origin) + h * ijk
+
+
+### BEGIN SOLUTION
+def _dot(X, Y):
+    return np.einsum("...i,...i->...", X, Y)
+
+
+def _squared_distances(X, A, B, C):
+    """Squared distances (...) from points X to triangles (A, B, C), all (..., 3) and
+    broadcastable: to the orthogonal projection onto the plane when it falls inside the
+    triangle, else to the nearest of the three edges (segments, ends included)."""
+    ab, ac, ax = B - A, C - A, X - A
+    d00, d01, d11 = _dot(ab, ab), _dot(ab, ac), _dot(ac, ac)
+    d20, d21 = _dot(ax, ab), _dot(ax, ac)
+    det = d00 * d11 - d01 * d01                    # > 0 for a non-degenerate triangle
+    v = (d11 * d20 - d01 * d21) / det
+    w = (d00 * d21 - d01 * d20) / det
+    inside = (v >= 0) & (w >= 0) & (v + w <= 1)
+    normal = np.cross(ab, ac)
+    dist2 = np.where(inside, _dot(ax, normal) ** 2 / _dot(normal, normal), np.inf)
+    for P0, P1 in ((A, B), (B, C), (C, A)):
+        edge = P1 - P0
+        t = np.clip(_dot(X - P0, edge) / _dot(edge, edge), 0.0, 1.0)
+        D = X - P0 - t[..., None] * edge
+        dist2 = np.where(inside, dist2, np.minimum(dist2, _dot(D, D)))
+    return dist2
+
+
+def _closest_on_triangles(X, A, B, C):
+    """Closest points of triangles (A, B, C) to points X, all (..., 3) and broadcastable:
+    barycentric coordinates (..., 3) of the closest point and squared distances (...).
+
+    If the orthogonal projection onto the triangle's plane falls inside the triangle, it is
+    the closest point; otherwise the closest point lies on the triangle's border, and is the
+    nearest of the closest points of the three edges (each a segment, ends included)."""
+    ab, ac, ax = B - A, C - A, X - A
+    d00, d01, d11 = _dot(ab, ab), _dot(ab, ac), _dot(ac, ac)
+    d20, d21 = _dot(ax, ab), _dot(ax, ac)
+    det = d00 * d11 - d01 * d01                    # > 0 for a non-degenerate triangle
+    v = (d11 * d20 - d01 * d21) / det
+    w = (d00 * d21 - d01 * d20) / det
+    bary = np.stack([1.0 - v - w, v, w], axis=-1)
+    inside = (bary >= 0).all(axis=-1)
+    Y = bary[..., :1] * A + bary[..., 1:2] * B + bary[..., 2:] * C
+    dist2 = np.where(inside, _dot(X - Y, X - Y), np.inf)
+    corners = (A, B, C)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        P0, edge = corners[i], corners[j] - corners[i]
+        t = np.clip(_dot(X - P0, edge) / _dot(edge, edge), 0.0, 1.0)
+        D = X - P0 - t[..., None] * edge
+        d2 = _dot(D, D)
+        better = ~inside & (d2 < dist2)
+        dist2 = np.where(better, d2, dist2)
+        on_edge = np.zeros_like(bary)
+        on_edge[..., i], on_edge[..., j] = 1.0 - t, t
+        bary = np.where(better[..., None], on_edge, bary)
+    return bary, dist2
+
+
+def _distance_near_cage(V, F, origin, h, shape, radius):
+    """Grid (shape) of the distances to the cage of the nodes within ``radius`` of it
+    (infinity elsewhere), found triangle by triangle among the nodes of the triangle's
+    bounding box grown by ``radius``."""
+    distance2 = np.full(shape, np.inf)
+    top = np.array(shape) - 1
+    for tri in V[F]:
+        lo = np.clip(np.floor((tri.min(axis=0) - radius - origin) / h).astype(int), 0, top)
+        hi = np.clip(np.ceil((tri.max(axis=0) + radius - origin) / h).astype(int), 0, top)
+        box = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+        ijk = np.stack(np.meshgrid(*(np.arange(s.start, s.stop) for s in box), indexing="ij"), -1)
+        d2 = _squared_distances(origin + h * ijk.reshape(-1, 3), tri[0], tri[1], tri[2])
+        np.minimum(distance2[box], d2.reshape(ijk.shape[:3]), out=distance2[box])
+    distance = np.sqrt(distance2)
+    distance[distance > radius] = np.inf
+    return distance
+
+### END SOLUTION
+
+
+# Exercise 2.1 (4 points): the grid's nodes inside, outside and next to the cage
+def classify_nodes(V, F, origin, h, shape):
+    """Label every node of the grid INSIDE, BOUNDARY or OUTSIDE the cage.
+
+    * BOUNDARY: nodes outside the cage or on it, at most one cell diagonal (``sqrt(3) h``)
+      away from it. They carry known values (the hat functions).
+    * INSIDE: nodes strictly inside the cage (generalised winding number 1): the unknowns.
+    * OUTSIDE: all other nodes; they are not used.
+
+    Every cell the cage passes through has its corners within ``sqrt(3) h`` of the cage,
+    so no cell has both an INSIDE and an OUTSIDE corner: the six neighbours of an INSIDE
+    node are INSIDE or BOUNDARY, and a point inside the cage always lies in a cell whose
+    eight corners have values.
+
+    Parameters
+    ----------
+    V : (m, 3) float64, F : (t, 3) int
+        A closed cage, faces counter-clockwise seen from outside.
+    origin : (3,) float64, h : float, shape : tuple of 3 ints
+        The grid of :func:`make_grid`.
+
+    Returns
+    -------
+    labels : (nx, ny, nz) int8
+        OUTSIDE (0), INSIDE (1) or BOUNDARY (2) per node.
+
+    Hint: the winding number (``cagelab.geometry.winding_number``) of every node costs
+    nodes x triangles work; it is only needed near the cage. Away from it, nodes that are
+    6-connected without coming near the cage are all inside or all outside: label the
+    connected regions (``scipy.ndimage.label``) and take one winding number per region.
+    The nodes near one triangle lie in its bounding box grown by ``sqrt(3) h``: measure
+    their distances (:func:`closest_points`) triangle by triangle.
+    """
+    ### BEGIN SOLUTION
+    # A node whose edge to a neighbour crosses the cage is within h of it: "near" with this
+    # radius also covers every corner of every cell the cage passes through.
+    distance = _distance_near_cage(V, F, origin, h, shape, np.sqrt(3.0) * h * (1 + 1e-9))
+    near = np.isfinite(distance)
+    labels = np.full(shape, OUTSIDE, dtype=np.int8)
+
+    band = np.flatnonzero(near)
+    inside = winding_number(node_positions(origin, h, shape, band), V, F) > 0.5
+    off_cage = distance.flat[band] > ON_CAGE_EPS * cage_scale(V)
+    labels.flat[band] = np.where(inside & off_cage, INSIDE, BOUNDARY)
+
+    # Away from the cage: one winding number per connected region.
+    regions, _ = ndi.label(~near)
+    first = np.unique(regions.ravel(), return_index=True)[1][1:]        # skip region 0
+    region_inside = winding_number(node_positions(origin, h, shape, first), V, F) > 0.5
+    region_label = np.concatenate([[OUTSIDE], np.where(region_inside, INSIDE, OUTSIDE)])
+    free = ~near
+    labels[free] = region_label[regions[free]]
+    return labels
+    ### END SOLUTION
+
+
+# Exercise 2.2 (3 points): the point of the cage closest to each point
+def closest_points(X, V, F):
+    """The point of the cage closest to each of the points X.
+
+    Parameters
+    ----------
+    X : (k, 3) float64
+    V : (m, 3) float64, F : (t, 3) int
+
+    Returns
+    -------
+    face : (k,) int64
+        The triangle that holds the closest point.
+    bary : (k, 3) float64
+        Its barycentric coordinates in that triangle (non-negative, summing to one).
+    distance : (k,) float64
+
+    Hint: the closest point of one triangle is one of its corners, a point of one of its
+    edges or a point inside it, depending on the region of the triangle's plane the point
+    projects to (seven regions, told apart by dot products with the edges). Work on
+    (points x triangles) arrays in chunks, then keep the nearest triangle of each point.
+    Not the nearest cage vertex: its hat functions are 1 at one vertex and break linear
+    reproduction.
+    """
+    X = as_points(X, name="X")
+    ### BEGIN SOLUTION
+    k, t = len(X), len(F)
+    T = V[F]                                             # (t, 3 corners, 3)
+    face = np.zeros(k, dtype=np.int64)
+    step = max(1, PAIRS_PER_CHUNK // t)
+    for s in range(0, k, step):
+        Y = X[s:s + step, None, :]
+        face[s:s + step] = _squared_distances(Y, T[None, :, 0], T[None, :, 1], T[None, :, 2]).argmin(axis=1)
+    bary, dist2 = _closest_on_triangles(X, T[face, 0], T[face, 1], T[face, 2])
+    return face, bary, np.sqrt(dist2)
+    ### END SOLUTION
+
+
+def _hat_matrix(face, bary, F, m):
+    """Sparse (k, m): row r holds bary[r] at the corners of triangle face[r]."""
+    k = len(face)
+    rows = np.repeat(np.arange(k), 3)
+    return sp.csr_matrix((bary.ravel(), (rows, F[face].ravel())), shape=(k, m))
+
+
+def boundary_values(X, V, F):
+    """The hat functions of every cage vertex at the cage point closest to each point X.
+
+    For a point on the cage these are its barycentric coordinates in its triangle (1 on a
+    vertex, linear along an edge); for a point off the cage, those of its closest point
+    (the value a BOUNDARY node receives).
+
+    Parameters
+    ----------
+    X : (k, 3) array_like
+        Points (BOUNDARY nodes, or points on the cage).
+    V : (m, 3) float64, F : (t, 3) int
+        The cage.
+
+    Returns
+    -------
+    G : (k, m) scipy.sparse.csr_matrix
+        ``G[r, i] = Gamma_i(closest point of X[r])``: at most three non-zero entries per
+        row, non-negative, summing to one.
+
+    """
+    face, bary, _ = closest_points(X, V, F)
+    return _hat_matrix(face, bary, F, len(V))
+
+
+def laplace_system(labels):
+    """The discrete Laplace equation at the INSIDE nodes of a labelled grid.
+
+    At an INSIDE node with value ``u_0`` and neighbours ``u_1 .. u_6`` (one cell away along
+    +-x, +-y, +-z), the second differences give ``6 u_0 - (u_1 + ... + u_6) = 0`` (times
+    ``1/h^2``): every node is the average of its six neighbours. Neighbours that are INSIDE
+    are unknowns (matrix ``A``); BOUNDARY neighbours are known and move to the right-hand
+    side (matrix ``C``). For the cage vertices' boundary values ``G`` the equations read
+    ``A U = C G``.
+
+    Parameters
+    ----------
+    labels : (nx, ny, nz) int8
+        The labels of :func:`classify_nodes` (no INSIDE node on the grid's border and no
+        INSIDE node next to an OUTSIDE one).
+
+    Returns
+    -------
+    A : (n_in, n_in) scipy.sparse.csr_matrix
+        6 on the diagonal, -1 between neighbouring INSIDE nodes: symmetric positive definite.
+    C : (n_in, n_bd) scipy.sparse.csr_matrix
+        1 where an INSIDE node has a BOUNDARY neighbour.
+    inside, boundary : (n_in,), (n_bd,) int64
+        The flat node numbers of the INSIDE and BOUNDARY nodes, in increasing order: row
+        and column ``r`` of ``A`` is node ``inside[r]``, column ``c`` of ``C`` node
+        ``boundary[c]``.
+    """
+    labels = np.asarray(labels)
+    shape = labels.shape
+    inside = np.flatnonzero(labels == INSIDE)
+    boundary = np.flatnonzero(labels == BOUNDARY)
+    number = np.full(labels.size, -1, dtype=np.int64)       # row (INSIDE) or column (BOUNDARY)
+    number[inside] = np.arange(len(inside))
+    number[boundary] = np.arange(len(boundary))
+    ijk = np.stack(np.unravel_index(inside, shape), axis=1)
+    A_rows, A_cols, C_rows, C_cols = [np.arange(len(inside))], [np.arange(len(inside))], [], []
+    A_vals = [np.full(len(inside), 6.0)]
+    for step in NEIGHBOURS:
+        nb = np.ravel_multi_index((ijk + step).T, shape)
+        kind = labels.flat[nb]
+        if (kind == OUTSIDE).any():
+            raise CageError("an INSIDE node has an OUTSIDE neighbour: the labels leave a gap "
+                            "between the inside and the outside (see classify_nodes).")
+        to_inside = kind == INSIDE
+        A_rows.append(np.flatnonzero(to_inside))
+        A_cols.append(number[nb[to_inside]])
+        A_vals.append(np.full(to_inside.sum(), -1.0))
+        C_rows.append(np.flatnonzero(~to_inside))
+        C_cols.append(number[nb[~to_inside]])
+    n_in, n_bd = len(inside), len(boundary)
+    A = sp.csr_matrix((np.concatenate(A_vals), (np.concatenate(A_rows), np.concatenate(A_cols))),
+                      shape=(n_in, n_in))
+    C_rows = np.concatenate(C_rows)
+    C = sp.csr_matrix((np.ones(len(C_rows)), (C_rows, np.concatenate(C_cols))), shape=(n_in, n_bd))
+    return A, C, inside, boundary
+
+
+def _as_dense_columns(B):
+    """Right-hand sides (n, m) as a dense float64 array (they may come sparse)."""
+    return B.toarray() if sp.issparse(B) else np.asarray(B, dtype=np.float64)
+
+
+# Exercise 2.3 (3 points): the teaching solver, iterative averaging
+def iterative_averaging(A, B, tol=1e-8, max_iterations=100_000, progress=False):
+    """Solve ``A U = B`` by Jacobi iteration, all columns at once: the lecture's
+    "iterative averaging".
+
+    Starting from ``U = 0``, each step replaces every unknown by the value its equation
+    gives when the other unknowns keep their current values,
+    ``U <- U + D^{-1} (B - A U)`` with ``D`` the diagonal of ``A``; for the grid Laplacian
+    this sets every INSIDE node to the average of its six neighbours. Stop after the first
+    step whose change ``max |D^{-1} (B - A U)|`` (over all entries, measured before the
+    step) is at most ``tol``, or after ``max_iterations`` steps.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        Diagonally dominant with a positive diagonal (the matrix of :func:`laplace_system`).
+    B : (n, m) ndarray or scipy.sparse matrix
+        Right-hand sides, one column per cage vertex.
+    tol : float
+        Largest change of an entry in the last step.
+    max_iterations : int
+    progress : bool
+        Show a tqdm progress bar (with the current change).
+
+    Returns
+    -------
+    U : (n, m) float64
+
+    Hint: slow. The error of the smooth modes falls by about ``1 - (pi / N)^2 / 2`` per
+    step on a grid of N cells across: thousands of steps at 32^3.
+    """
+    ### BEGIN SOLUTION
+    B = _as_dense_columns(B)
+    A = sp.csr_matrix(A)
+    inv_diag = 1.0 / A.diagonal()[:, None]
+    U = np.zeros_like(B)
+    bar = tqdm(total=max_iterations, desc="iterative averaging", disable=not progress)
+    for iteration in range(1, max_iterations + 1):
+        change = inv_diag * (B - A @ U)
+        U += change
+        largest = float(np.abs(change).max()) if change.size else 0.0
+        if iteration % 100 == 0:
+            bar.update(100)
+            bar.set_postfix(change=f"{largest:.1e}")
+        if largest <= tol:
+            break
+    bar.close()
+    return U
+    ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _prolongation(mask):
+    """Trilinear interpolation from the coarse grid (every other node) to the fine one.
+
+    ``mask`` (nx, ny, nz) bool marks the fine level's unknowns; the coarse unknowns are the
+    fine unknowns of even (i, j, k). Returns P (n_fine, n_coarse) and the coarse mask. Each
+    coarse unknown is also a fine one, where P has a lone 1 in its column: P has full rank.
+    """
+    coarse = np.zeros(tuple(s // 2 + 1 for s in mask.shape), dtype=bool)
+    coarse[tuple(slice(0, (s + 1) // 2) for s in mask.shape)] = mask[::2, ::2, ::2]
+    coarse_number = np.full(coarse.size, -1, dtype=np.int64)
+    coarse_number[coarse.ravel()] = np.arange(int(coarse.sum()))
+    ijk = np.stack(np.nonzero(mask), axis=1)
+    rows, cols = [], []
+    # A fine node at even index i is coarse node i / 2; at odd i it lies halfway between
+    # (i - 1) / 2 and (i + 1) / 2. Taking i // 2 and (i + 1) // 2 with weight 1/2 each covers
+    # both cases (the two coincide for even i and their weights add up).
+    for corner in np.ndindex(2, 2, 2):
+        c = (ijk + np.array(corner)) // 2
+        col = coarse_number[np.ravel_multi_index(c.T, coarse.shape)]
+        keep = col >= 0
+        rows.append(np.flatnonzero(keep))
+        cols.append(col[keep])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    P = sp.csr_matrix((np.full(len(rows), 0.125), (rows, cols)), shape=(len(ijk), int(coarse.sum())))
+    return P, coarse
+
+
+def _smoothing_weight(A, inv_diag, steps=20):
+    """Damping 4 / (3 rho) of the Jacobi smoother, rho the largest eigenvalue of D^-1 A
+    (estimated by power iteration from a fixed start, then raised by 10%)."""
+    x = np.cos(np.arange(A.shape[0]) * 1.2345) + 1.5
+    rho = 2.0
+    for _ in range(steps):
+        y = inv_diag * (A @ x)
+        rho = float(np.linalg.norm(y) / np.linalg.norm(x))
+        x = y / np.linalg.norm(y)
+    return 4.0 / (3.0 * 1.1 * rho)
+
+
+def _hierarchy(A, mask, coarsest=1000):
+    """The levels of the multigrid cycle: [(A, P, damped inverse diagonal (n, 1)), ...], then the coarsest
+    matrix's Cholesky factor. Coarse matrices are Galerkin products P^T A P, so that the
+    cycle is a symmetric positive definite preconditioner."""
+    levels = []
+    while A.shape[0] > coarsest and min(mask.shape) > 3:
+        P, mask = _prolongation(mask)
+        inv_diag = 1.0 / A.diagonal()
+        levels.append((A, P, (_smoothing_weight(A, inv_diag) * inv_diag)[:, None]))
+        A = (P.T @ A @ P).tocsr()
+    return levels, la.cho_factor(A.toarray())
+
+
+def _v_cycle(levels, coarse_factor, R, level=0, sweeps=2):
+    """One V-cycle applied to the residuals R (n, m): approximately A^-1 R."""
+    if level == len(levels):
+        return la.cho_solve(coarse_factor, R)
+    A, P, damped_inv_diag = levels[level]
+    X = damped_inv_diag * R
+    for _ in range(sweeps - 1):
+        X += damped_inv_diag * (R - A @ X)
+    X += P @ _v_cycle(levels, coarse_factor, P.T @ (R - A @ X), level + 1, sweeps)
+    for _ in range(sweeps):
+        X += damped_inv_diag * (R - A @ X)
+    return X
+
+
+def _block_cg(A, B, levels, coarse_factor, tol, max_iterations):
+    """Preconditioned conjugate gradients on the columns of B (n, k) at once: each column
+    has its own step lengths alpha and beta (arrays (k,)). Stops when every column's
+    residual is below tol times its right-hand side."""
+    U = np.zeros_like(B)
+    R = B.copy()
+    goal = tol * np.linalg.norm(B, axis=0)
+    Z = _v_cycle(levels, coarse_factor, R)
+    D = Z.copy()
+    rz = np.einsum("ij,ij->j", R, Z)
+    for _ in range(max_iterations):
+        if (np.linalg.norm(R, axis=0) <= goal).all():
+            break
+        Q = A @ D
+        dq = np.einsum("ij,ij->j", D, Q)
+        alpha = np.divide(rz, dq, out=np.zeros_like(rz), where=dq > 0)
+        U += alpha * D
+        R -= alpha * Q
+        Z = _v_cycle(levels, coarse_factor, R)
+        rz_new = np.einsum("ij,ij->j", R, Z)
+        beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
+        D = Z + beta * D
+        rz = rz_new
+    return U
+### END SOLUTION
+
+
+# Exercise 2.4 (4 points): the fast solver, one multigrid preconditioner for every column
+def multigrid_solve(A, B, labels, tol=1e-10, max_iterations=200, progress=False):
+    """Solve ``A U = B`` for all columns at once, to a relative residual of ``tol``.
+
+    The reference runs conjugate gradients on every column simultaneously, preconditioned
+    by one multigrid V-cycle built once for all of them: coarse grids of every other node,
+    trilinear interpolation ``P`` between levels, coarse matrices ``P^T A P``, two damped
+    Jacobi sweeps before and after each coarse correction, a dense Cholesky solve on the
+    coarsest grid. Its iteration count does not grow with the resolution.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        The symmetric positive definite matrix of :func:`laplace_system`.
+    B : (n, m) ndarray or scipy.sparse matrix
+        Right-hand sides, one column per cage vertex.
+    labels : (nx, ny, nz) int8
+        The grid's labels: row ``r`` of ``A`` is the r-th INSIDE node in C order (for
+        building the coarse grids; a solver that does not need them may ignore them).
+    tol : float
+        Stop when ``|B_j - A U_j| <= tol |B_j|`` (Euclidean norms) for every column j.
+    max_iterations : int
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    U : (n, m) float64
+
+    Hint: any method that factorises or preconditions once and serves every column is
+    accepted and graded by the residual it reaches. A sparse LU (``scipy.sparse.linalg.splu``)
+    is the shortest, but at 64^3 its factorisation takes minutes and gigabytes; conjugate
+    gradients on the columns of a block are plain array arithmetic (``alpha`` and ``beta``
+    become one value per column).
+    """
+    ### BEGIN SOLUTION
+    B = _as_dense_columns(B)
+    A = sp.csr_matrix(A)
+    levels, coarse_factor = _hierarchy(A, np.asarray(labels) == INSIDE)
+    U = np.zeros_like(B)
+    # Columns in blocks whose arrays stay below BLOCK_ENTRIES entries: small temporaries
+    # are recycled by the allocator, large ones cost fresh memory pages at every step.
+    block = max(1, BLOCK_ENTRIES // max(1, A.shape[0]))
+    bar = tqdm(total=B.shape[1], desc="multigrid CG (columns)", disable=not progress)
+    for start in range(0, B.shape[1], block):
+        cols = slice(start, min(start + block, B.shape[1]))
+        U[:, cols] = _block_cg(A, B[:, cols], levels, coarse_factor, tol, max_iterations)
+        bar.update(cols.stop - cols.start)
+    bar.close()
+    return U
+    ### END SOLUTION
+
+
+# Exercise 2.5 (2 points): trilinear interpolation weights
+def trilinear_weights(P, origin, h, shape):
+    """Trilinear interpolation from the grid's nodes to the points P, as a sparse matrix.
+
+    A point in the cell with lowest corner ``(i, j, k)``, at fractions ``(s, t, u)`` of the
+    cell along x, y, z, gets weight ``(1 - s or s) (1 - t or t) (1 - u or u)`` on each of
+    the cell's eight corners. A point on a cell's face belongs to either cell (the weights
+    agree); a point on the grid's last node plane uses the last cell.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Points inside the grid.
+    origin : (3,) float64, h : float, shape : tuple of 3 ints
+        The grid of :func:`make_grid`.
+
+    Returns
+    -------
+    T : (n, N) scipy.sparse.csr_matrix, N = nx ny nz
+        ``T @ values`` interpolates node values (N, ...) at the points. Every row holds
+        non-negative weights summing to one, and reproduces linear functions.
+
+    Not the value of the nearest node or of the cell's lowest corner: that is only first
+    order and jumps from cell to cell.
+    """
+    P = as_points(P)
+    ### BEGIN SOLUTION
+    x = (P - np.asarray(origin)) / h
+    cell = np.clip(np.floor(x).astype(np.int64), 0, np.array(shape) - 2)
+    frac = x - cell
+    rows, cols, vals = [], [], []
+    for corner in np.ndindex(2, 2, 2):
+        c = np.array(corner)
+        weight = np.prod(np.where(c == 1, frac, 1.0 - frac), axis=1)
+        rows.append(np.arange(len(P)))
+        cols.append(np.ravel_multi_index((cell + c).T, shape))
+        vals.append(weight)
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(len(P), int(np.prod(shape))))
+    ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _check_inside(P, V, F):
+    """Indices of the points on the cage; raise CageError naming the points outside it."""
+    _, _, distance = closest_points(P, V, F)
+    on_cage = distance <= ON_CAGE_EPS * cage_scale(V)
+    outside = ~on_cage & (winding_number(P, V, F) < 0.5)
+    if outside.any():
+        j = int(np.flatnonzero(outside)[0])
+        raise CageError(f"{int(outside.sum())} of {len(P)} point(s) are outside the cage, first "
+                        f"point {j} at {P[j].tolist()}: harmonic coordinates are defined inside "
+                        "the cage only (use mean value coordinates outside, chapter 1).")
+    return np.flatnonzero(on_cage)
+### END SOLUTION
+
+
+# Exercise 2.6 (4 points): harmonic coordinates of query points
+def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, progress=False):
+    """Harmonic coordinates of points inside a closed cage, computed on a voxel grid.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, inside the cage or on it.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles: closed, manifold, counter-clockwise seen from outside.
+    resolution : int
+        Grid cells along the longest side of the cage's bounding box (see :func:`make_grid`).
+    solver : {"multigrid", "averaging"}
+        :func:`multigrid_solve` (fast) or :func:`iterative_averaging` (the lecture's).
+    margin : int
+        Cells of the grid outside the bounding box on each side.
+    progress : bool
+        Show the solver's progress (tqdm).
+
+    Returns
+    -------
+    W : (n, m) float64
+        ``W[p, i]`` approximates the harmonic coordinate of cage vertex ``i`` at point ``p``:
+        non-negative, rows summing to one (to the solver's tolerance), the hat functions
+        exactly on the cage; ``W @ V`` reproduces P up to an error of order ``h``.
+
+    Raises
+    ------
+    CageError
+        For a bad cage (open, inward, degenerate...), bad arrays, and points outside the
+        cage (harmonic coordinates are defined inside only).
+
+    Examples
+    --------
+    >>> from cagelab import box_cage
+    >>> V, F = box_cage()
+    >>> W = harmonic_coordinates([[0.2, 0.3, 0.4]], V, F, resolution=16)
+    >>> bool(abs(W.sum() - 1) < 1e-8 and W.min() >= 0)
+    True
+
+    Hint: first the points: those on the cage (within ``ON_CAGE_EPS`` times the cage's
+    size, :func:`closest_points`) get :func:`boundary_values` directly; any other point whose
+    winding number is below 1/2 is outside: raise a ``CageError`` that says so and names it.
+    Then :func:`make_grid`, :func:`classify_nodes`, :func:`boundary_values` at the BOUNDARY
+    nodes, :func:`laplace_system`, a solver, and :func:`trilinear_weights` split into its
+    INSIDE and BOUNDARY columns.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=True)
+    if solver not in ("multigrid", "averaging"):
+        raise CageError(f"solver must be 'multigrid' or 'averaging', got {solver!r}.")
+    ### BEGIN SOLUTION
+    on_cage = _check_inside(P, V, F)
+    origin, h, shape = make_grid(V, resolution, margin)
+    labels = classify_nodes(V, F, origin, h, shape)
+    A, C, inside, boundary = laplace_system(labels)
+    G = boundary_values(node_positions(origin, h, shape, boundary), V, F)
+    if solver == "multigrid":
+        U = multigrid_solve(A, C @ G, labels, progress=progress)
+    else:
+        U = iterative_averaging(A, C @ G, progress=progress)
+    T = trilinear_weights(P, origin, h, shape)
+    W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
+    if on_cage.size:
+        W[on_cage] = boundary_values(P[on_cage], V, F).toarray()
+    return W
+    ### END SOLUTION

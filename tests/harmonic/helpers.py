@@ -1,0 +1,109 @@
+"""Shared pieces of chapter 2's tests: the test's own (slow, independent) view of the grid,
+and a cache of harmonic coordinates so that several tests share one solve."""
+from __future__ import annotations
+
+import igl
+import numpy as np
+
+from cagelab.autograder.checks import PropertyFailure, call, check_shape
+from cagelab.geometry import winding_number
+
+from ..conftest import CAGES
+
+OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
+SQRT3 = np.sqrt(3.0)
+
+
+def size(V):
+    return float(np.linalg.norm(V.max(0) - V.min(0)))
+
+
+def rotated(V, seed=4):
+    """V turned by a fixed random rotation: a cage whose faces do not line up with the grid
+    (on axis-aligned cages the grid's nodes fall on the faces and the discretisation error
+    of linear reproduction vanishes)."""
+    Q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return V @ Q.T
+
+
+def _make_cages():
+    """{name: (V, F)}: the course cages plus rotated copies of the L and the notched box."""
+    cages = dict(CAGES)
+    cages["rotated L"] = (rotated(CAGES["L"][0]), CAGES["L"][1])
+    cages["rotated notched"] = (rotated(CAGES["notched"][0]), CAGES["notched"][1])
+    return cages
+
+
+TEST_CAGES = _make_cages()
+
+
+def each_cage(names, test):
+    """Run ``test(name, V, F)`` for the named cages; name the cage in a failure."""
+    for name in names:
+        V, F = TEST_CAGES[name]
+        try:
+            test(name, V, F)
+        except PropertyFailure as e:
+            raise PropertyFailure(f"[{name} cage] {e}") from None
+
+
+def distances(X, V, F):
+    """Distances (k,) of points X to the cage and the closest points (k, 3), by libigl
+    (independent of the code under test)."""
+    d2, _, Y = igl.point_mesh_squared_distance(np.asarray(X, float), V, F)
+    return np.sqrt(d2), Y
+
+
+def grid_nodes(impl, V, resolution, margin=2):
+    """The grid of ``make_grid`` (given code) and the positions (N, 3) of its nodes."""
+    origin, h, shape = impl.harmonic.make_grid(V, resolution, margin)
+    ijk = np.stack(np.unravel_index(np.arange(int(np.prod(shape))), shape), axis=1)
+    return origin, h, shape, origin + h * ijk
+
+
+def reference_labels(V, F, X, h, shape):
+    """The labels the spec defines, the slow way: winding number and distance of every node."""
+    w = winding_number(X, V, F)
+    d, _ = distances(X, V, F)
+    on_cage = d <= 1e-12 * size(V)
+    labels = np.full(len(X), OUTSIDE, dtype=np.int8)
+    labels[(w > 0.5) & ~on_cage] = INSIDE
+    labels[((w <= 0.5) | on_cage) & (d <= SQRT3 * h * (1 + 1e-9))] = BOUNDARY
+    return labels.reshape(shape), w.reshape(shape), d.reshape(shape)
+
+
+def hat_functions(X, V, F):
+    """(k, m) hat functions of the cage at its closest points to X (libigl's closest point
+    and face, then that face's barycentric coordinates)."""
+    _, face, Y = igl.point_mesh_squared_distance(np.asarray(X, float), V, F)
+    A, B, C = (V[F[face, k]] for k in range(3))
+    b = igl.barycentric_coordinates(Y, A, B, C)
+    H = np.zeros((len(X), len(V)))
+    np.add.at(H, (np.arange(len(X))[:, None], F[face]), b)
+    return H
+
+
+def on_cage_points(V, F, seed=3):
+    """Points on the cage: its vertices, points of its edges, points of its faces."""
+    rng = np.random.default_rng(seed)
+    s = rng.uniform(0.05, 0.95, size=len(F))
+    edges = (1 - s)[:, None] * V[F[:, 0]] + s[:, None] * V[F[:, 1]]
+    faces = np.einsum("tk,tkx->tx", rng.dirichlet([1, 1, 1], size=len(F)), V[F])
+    return np.vstack([V, edges, faces])
+
+
+_CACHE = {}
+
+
+def hc(impl, name, P, resolution, key=None):
+    """harmonic_coordinates of P in the named cage, checked for shape, cached by key."""
+    V, F = TEST_CAGES[name]
+    cache_key = (id(impl), name, resolution, key)
+    if key is None or cache_key not in _CACHE:
+        W = call(impl.harmonic.harmonic_coordinates, P, V, F, resolution=resolution)
+        check_shape(f"harmonic_coordinates(P {np.shape(P)}, V {V.shape}, F {F.shape})", W,
+                    (len(P), len(V)))
+        if key is None:
+            return W
+        _CACHE[cache_key] = W
+    return _CACHE[cache_key]
