@@ -4,3 +4,4 @@ format: jb-book
 root: chapters/intro
 chapters:
   - file: chapters/01_mvc
+  - file: chapters/02_harmonic
