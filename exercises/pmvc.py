@@ -1,0 +1,268 @@
+# Generated from solutions/ by `cagelab sync`: do not edit by hand.
+# Fill in the stubs (search for NotImplementedError), then run `cagelab check`.
+"""Chapter 3: positive mean value coordinates for closed triangle cages.
+
+Lipman, Kopf, Cohen-Or and Levin (2007) keep the mean value integral of chapter 1 but let
+each direction see only the *first* piece of cage along it:
+
+    lambda_i(eta) = integral over S^2 of Gamma_i(x(omega)) / |x(omega) - eta| d omega,
+
+normalised to sum to one, where ``x(omega)`` is the first point of the cage hit by the ray
+from ``eta`` in the direction ``omega`` and ``Gamma_i`` is the hat function of cage vertex
+``i``. The integrand is never negative, so neither are the coordinates; parts of the cage
+hidden from ``eta`` get no weight at all. There is no closed form: the integral is
+approximated here by casting one ray through the centre of every pixel of a cube map
+around ``eta`` and weighting each hit by the pixel's exact solid angle.
+
+What ``resolution`` means: the cube map has ``resolution x resolution`` pixels on each of
+its six faces, ``6 resolution**2`` rays per point. The error falls roughly like
+``1 / resolution**2`` on convex cages and a little more slowly where the cage hides parts of
+itself (the chapter measures both). The pixel centres come in opposite pairs, so the rays'
+directions average to zero exactly; that is what makes linear reproduction hold to rounding
+at every resolution (chapter 3 explains why).
+
+Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles (either orientation),
+``P`` (n, 3) query points, strictly inside the cage. ``D`` (k, 3) are unit ray directions and
+``A`` (k,) their solid angles.
+
+Library calls you may not use in these exercises: ready-made ray casters or
+intersectors (``trimesh.ray``, ``pyvista``'s ``ray_trace``, ``igl``'s ray functions, embree),
+any ready-made mean value coordinates, and ``cagelab.fast_pmvc`` (the course's compiled
+version of this module).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from cagelab.geometry import winding_number
+from cagelab.validate import CageError, as_cage, as_points
+
+#: Default cube-map resolution: 32 x 32 pixels per face, 6144 rays per point.
+RESOLUTION = 32
+
+#: A ray hits a triangle when its barycentric coordinates are all >= -HIT_EPS: the small
+#: margin makes a ray through an edge shared by two triangles hit at least one of them
+#: (without it, rounding can let the ray slip through the crack between them).
+HIT_EPS = 1e-12
+
+#: Ray-triangle pairs tested at once: bounds the temporary memory (about 150 bytes a pair)
+#: whatever the resolution and the size of the cage.
+PAIRS_PER_CHUNK = 1 << 16
+
+
+def _rectangle_solid_angle(x, y):
+    """Signed solid angle, seen from the origin, of the rectangle [0, x] x [0, y] in the
+    plane z = 1: ``atan(x y / sqrt(1 + x^2 + y^2))``. Arrays broadcast."""
+    return np.arctan2(x * y, np.sqrt(1.0 + x * x + y * y))
+
+
+def _check_resolution(resolution):
+    """Raise :class:`CageError` unless ``resolution`` is a positive integer."""
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 1:
+        raise CageError(f"resolution must be a positive integer (pixels per side of a cube-map "
+                        f"face), got {resolution!r}.")
+
+
+# Exercise 3.1 (3 points): the directions and solid angles of a cube map
+def cube_map_directions(resolution=RESOLUTION):
+    """Ray directions through the pixel centres of a cube map, with each pixel's solid angle.
+
+    The cube [-1, 1]^3 around the point has six faces; each is cut into ``r x r`` square
+    pixels (``r = resolution``). Pixel ``(i, j)`` of the face ``x_a = s`` (axis ``a``, sign
+    ``s = +1`` or ``-1``) has its centre at ``x_a = s``, ``x_{a+1} = c_i``, ``x_{a+2} = c_j``
+    with ``c_i = (2 i + 1 - r) / r`` (axes cyclic). Its direction is that centre, normalised;
+    its weight is the exact solid angle the pixel subtends at the cube's centre. Pixels near
+    the cube's corners are seen obliquely and from farther away, so they subtend less than
+    those at the faces' centres: equal weights would over-count the corners' directions.
+
+    Parameters
+    ----------
+    resolution : int
+        Pixels along each side of a face (>= 1).
+
+    Returns
+    -------
+    D : (6 r^2, 3) float64
+        Unit directions, face by face (axis 0, 1, 2, sign + then -), pixel ``(i, j)`` at
+        row ``i r + j`` of its face.
+    A : (6 r^2,) float64
+        Solid angles of the pixels; they sum to 4 pi.
+
+    Examples
+    --------
+    >>> D, A = cube_map_directions(1)          # one pixel per face: the six axis directions
+    >>> D.shape, np.allclose(A, 4 * np.pi / 6)
+    ((6, 3), True)
+
+    Hint: the rectangle [0, x] x [0, y] of the plane z = 1 subtends the solid angle
+    ``atan(x y / sqrt(1 + x^2 + y^2))`` at the origin (:func:`_rectangle_solid_angle`);
+    a pixel's solid angle is a signed combination of its four corners' values.
+    """
+    _check_resolution(resolution)
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.1 (cube_map_directions): the directions and solid angles of a cube map")
+
+
+# Exercise 3.2 (5 points): the first triangle a ray hits
+def first_hit(origin, D, V, F):
+    """The visibility of the cage from ``origin``: the first triangle along each ray.
+
+    Along the ray ``origin + s D[k]`` (``s > 0``) find the nearest intersection with a cage
+    triangle. A triangle counts as hit when all three barycentric coordinates of the
+    intersection are ``>= -HIT_EPS``, so that a ray through a shared edge or vertex always
+    hits; among equally near hits (an edge, a vertex) any one will do, since they are the
+    same point. Rays parallel to a triangle's plane do not hit it.
+
+    Parameters
+    ----------
+    origin : (3,) float64
+        Where the rays start (a query point).
+    D : (k, 3) float64
+        Unit ray directions.
+    V : (m, 3) float64
+        Cage vertices.
+    F : (t, 3) int64
+        Cage triangles.
+
+    Returns
+    -------
+    tri : (k,) int64
+        Index into ``F`` of the first triangle hit, -1 where the ray hits nothing.
+    dist : (k,) float64
+        Distance from ``origin`` to the hit, ``inf`` where nothing is hit.
+    B : (k, 3) float64
+        Barycentric coordinates of the hit with respect to the corners ``F[tri]``:
+        non-negative, summing to one, ``B[k] @ V[F[tri[k]]] = origin + dist[k] D[k]``;
+        zeros where nothing is hit.
+
+    Hint: Moller and Trumbore's test solves ``origin + s d = a + u (b - a) + v (c - a)``
+    for ``(s, u, v)`` by Cramer's rule, with ``e1 = b - a``, ``e2 = c - a``, ``q = (origin - a)
+    x e1``: ``det = (d x e2) . e1``, ``u = (d x e2) . (origin - a) / det``,
+    ``v = d . q / det``, ``s = e2 . q / det``. Test all rays against all triangles at once in
+    chunks of rays (broadcasting (k, 1, 3) against (1, t, 3)), keep the smallest ``s > 0``
+    per ray. Clip the tolerated tiny negative coordinates to zero and renormalise.
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.2 (first_hit): the first triangle a ray hits")
+
+
+# Exercise 3.3 (2 points): what one visible sample contributes
+def sample_weights(dist, B, A):
+    """The integrand of each sample, times its solid angle, for the hit triangle's corners.
+
+    A sample is a ray of solid angle ``A[k]`` whose first hit lies at distance ``dist[k]``
+    with barycentric coordinates ``B[k]``. The hat functions at the hit are ``B[k]`` on the
+    hit triangle's three corners (and zero on every other cage vertex), so the sample adds
+    ``A[k] B[k, j] / dist[k]`` to the integral of corner ``j``. A ray that hits nothing
+    (``dist = inf``, ``B = 0``) adds nothing.
+
+    Parameters
+    ----------
+    dist : (k,) float64
+        Distances to the first hits (> 0, ``inf`` for no hit).
+    B : (k, 3) float64
+        Barycentric coordinates of the hits.
+    A : (k,) float64
+        Solid angles of the samples.
+
+    Returns
+    -------
+    C : (k, 3) float64
+        Contribution of each sample to each corner of its triangle (never negative, never
+        NaN).
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.3 (sample_weights): what one visible sample contributes")
+
+
+# Exercise 3.4 (2 points): adding the samples up per cage vertex
+def accumulate(tri, C, F, m):
+    """Sum the samples' corner contributions per cage vertex.
+
+    Parameters
+    ----------
+    tri : (k,) int64
+        The triangle each sample hit (-1 for none: such samples are ignored).
+    C : (k, 3) float64
+        Their contributions to the corners ``F[tri]`` (:func:`sample_weights`).
+    F : (t, 3) int64
+        Cage triangles.
+    m : int
+        Number of cage vertices.
+
+    Returns
+    -------
+    w : (m,) float64
+        ``w[i]`` = sum of the contributions of every sample whose hit triangle has ``i``
+        as a corner; zero for the vertices no ray sees.
+
+    Hint: ``np.bincount`` with ``weights`` and ``minlength`` adds up values per index.
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.4 (accumulate): adding the samples up per cage vertex")
+
+
+def _check_inside(P, V, F):
+    """Raise :class:`CageError` unless every point of ``P`` (n, 3) lies strictly inside
+    the closed cage ``(V, F)``: PMVC are defined inside only (a ray from outside may miss
+    the cage, and a point on the cage would see its own face at distance zero).
+
+    The test is the generalised winding number (1 inside, 0 outside, 1/2 on a face; -1
+    inside a cage whose faces point inward): a point counts as inside when its absolute
+    value exceeds 1/2."""
+    w = np.abs(winding_number(P, V, F))
+    bad = ~(w > 0.5)
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise CageError(f"{bad.sum()} of {len(P)} point(s) are not inside the cage, first point {j} "
+                        f"{P[j].tolist()} (winding number {w[j]:.3g}: 1 inside, 0 outside, 0.5 on a "
+                        "face). Positive mean value coordinates are defined inside the cage only.")
+
+
+# Exercise 3.5 (8 points): the coordinates of many points
+def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
+    """Positive mean value coordinates of points inside a closed triangle cage.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+    resolution : int
+        Pixels per side of each cube-map face (:func:`cube_map_directions`): ``6
+        resolution**2`` rays per point. The default, 32, is within about 1e-3 of the
+        integral on the ant's cage (measured in the chapter).
+
+    Returns
+    -------
+    W : (n, m) float64
+        ``W[p, i] >= 0`` is the coordinate of point ``p`` for cage vertex ``i``; each row
+        sums to one and ``W @ V`` reproduces ``P`` to rounding.
+
+    Raises
+    ------
+    CageError
+        For a point that is not inside the cage, a bad cage (open, non-manifold,
+        inconsistently oriented, degenerate), arrays of the wrong shape or dtype or holding
+        NaN, and a resolution that is not a positive integer.
+
+    Examples
+    --------
+    >>> from cagelab import box_cage
+    >>> V, F = box_cage()
+    >>> W = positive_mean_value_coordinates([[0.2, 0.3, 0.4]], V, F, resolution=8)
+    >>> bool((W >= 0).all()), np.allclose(W @ V, [[0.2, 0.3, 0.4]])
+    (True, True)
+
+    Hint: the same rays serve every point: build them once. Per point, the first hits give
+    the samples, the samples' weights are added per vertex, and the sum is normalised.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    _check_resolution(resolution)
+    _check_inside(P, V, F)
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.5 (positive_mean_value_coordinates): the coordinates of many points")
