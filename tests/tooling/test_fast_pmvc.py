@@ -1,0 +1,130 @@
+"""The numba fast path ``cagelab.fast_pmvc`` against the reference ``solutions/pmvc.py``.
+
+Same rays (bit for bit), same hit test and tolerance, same order of the sums: the two
+agree to 1e-12 (max abs difference of the weights) on every course cage, at resolutions
+from 1 to 16, at random interior points, at points from 1e-3 to 1e-12 of the size from
+the faces, where rays run exactly through edges (the box's centre, the L's cube centres),
+and on hypothesis-generated star-shaped cages. The fast path also skips the triangles a
+point sees from their back and tests only the pixels inside each triangle's projection:
+these tests are what show that neither loses a hit.
+"""
+import importlib.util
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from cagelab import CageError, box_cage, icosphere_cage
+from cagelab import fast_pmvc
+from cagelab.exercises import ROOT
+from cagelab.fast_pmvc import positive_mean_value_coordinates_fast
+
+from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, face_normals, inside_points
+
+TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def ref():
+    spec = importlib.util.spec_from_file_location("reference_pmvc", ROOT / "solutions" / "pmvc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def hard_points(V, F):
+    """Interior points, points 1e-3 to 1e-12 of the size inside the faces (at their
+    centres and near an edge) and the cage's centre of symmetry when it has one."""
+    s = np.linalg.norm(V.max(0) - V.min(0))
+    N = face_normals(V, F)
+    centre, near_edge = V[F].mean(1), np.einsum("k,tkx->tx", [0.49, 0.49, 0.02], V[F])
+    P = [inside_points(V, F, 10, seed=71)]
+    for delta in (1e-3, 1e-6, 1e-9, 1e-12):
+        P += [centre - delta * s * N, near_edge - delta * s * N]
+    return np.vstack(P)
+
+
+def test_constants_are_the_reference(ref):
+    assert fast_pmvc.RESOLUTION == ref.RESOLUTION and fast_pmvc.HIT_EPS == ref.HIT_EPS
+
+
+@pytest.mark.parametrize("r", [1, 2, 3, 8, 32])
+def test_same_rays(ref, r):
+    D, A = fast_pmvc.cube_map_directions(r)
+    D_ref, A_ref = ref.cube_map_directions(r)
+    assert np.array_equal(D, D_ref) and np.array_equal(A, A_ref)
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_equal_to_the_reference(ref, name):
+    V, F = CAGES[name]
+    P = hard_points(V, F)
+    for r in (1, 2, 5, 8) if name != "ant" else (2, 5):
+        W = positive_mean_value_coordinates_fast(P, V, F, resolution=r)
+        assert np.abs(W - ref.positive_mean_value_coordinates(P, V, F, resolution=r)).max() < TOL, r
+
+
+def test_equal_where_rays_run_through_edges(ref):
+    for (V, F), P in [(CAGES["box"], [[0.0, 0.0, 0.0], [0.5, 0.5, 0.5]]),
+                      (CAGES["L"], [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [0.5, 1.5, 0.5], [1.0, 1.0, 0.5]])]:
+        for r in (2, 4, 16):
+            W = positive_mean_value_coordinates_fast(P, V, F, resolution=r)
+            assert np.abs(W - ref.positive_mean_value_coordinates(P, V, F, resolution=r)).max() < TOL
+
+
+def test_equal_at_the_default_resolution(ref):
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 3, seed=72)
+    assert np.abs(positive_mean_value_coordinates_fast(P, V, F)
+                  - ref.positive_mean_value_coordinates(P, V, F)).max() < TOL
+
+
+@settings(max_examples=10, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10**6), r=st.integers(1, 9))
+def test_equal_on_random_star_shaped_cages(ref, seed, r):
+    V, F = icosphere_cage(1)
+    V = V * np.random.default_rng(seed).uniform(0.4, 1.6, size=(len(V), 1))
+    P = inside_points(V, F, 6, seed)
+    W = positive_mean_value_coordinates_fast(P, V, F, resolution=r)
+    assert np.abs(W - ref.positive_mean_value_coordinates(P, V, F, resolution=r)).max() < TOL
+
+
+def test_threads_do_not_change_the_result():
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 40, seed=73)
+    W1 = positive_mean_value_coordinates_fast(P, V, F, resolution=8, threads=1)
+    W2 = positive_mean_value_coordinates_fast(P, V, F, resolution=8, threads=2)
+    assert np.array_equal(W1, W2)
+
+
+def test_inward_cage_and_no_points():
+    V, F = CAGES["L"]
+    P = inside_points(V, F, 5, seed=74)
+    np.testing.assert_allclose(positive_mean_value_coordinates_fast(P, V, F[:, ::-1], resolution=6),
+                               positive_mean_value_coordinates_fast(P, V, F, resolution=6), atol=TOL)
+    assert positive_mean_value_coordinates_fast(np.zeros((0, 3)), V, F).shape == (0, len(V))
+
+
+@pytest.mark.parametrize("problem", list(BAD_CAGES))
+def test_bad_cages_are_named(problem):
+    edit, message = BAD_CAGES[problem]
+    V, F = edit(*box_cage())
+    with pytest.raises(CageError, match=message):
+        positive_mean_value_coordinates_fast(np.zeros((2, 3)), V, F, resolution=2)
+
+
+@pytest.mark.parametrize("problem", list(BAD_POINTS))
+def test_bad_points_are_named(problem):
+    P, message = BAD_POINTS[problem]
+    with pytest.raises(CageError, match=message):
+        positive_mean_value_coordinates_fast(P, *box_cage(), resolution=2)
+
+
+def test_bad_arguments_are_named():
+    V, F = box_cage()
+    with pytest.raises(CageError, match="not inside the cage"):
+        positive_mean_value_coordinates_fast([[2.0, 0, 0]], V, F)
+    with pytest.raises(CageError, match="resolution must be a positive integer"):
+        positive_mean_value_coordinates_fast([[0.0, 0, 0]], V, F, resolution=0)
+    with pytest.raises(ValueError, match="threads must be between"):
+        positive_mean_value_coordinates_fast([[0.0, 0, 0]], V, F, threads=0)
