@@ -56,8 +56,8 @@ ON_CAGE_EPS = 1e-12
 PAIRS_PER_CHUNK = 1 << 16
 
 #: Largest number of entries (rows x columns) of the arrays of one block of columns in
-#: :func:`multigrid_solve` (2^21 float64: 16 MB).
-BLOCK_ENTRIES = 1 << 21
+#: :func:`multigrid_solve` (2^19 float64: 4 MB).
+BLOCK_ENTRIES = 1 << 19
 
 #: The six axis directions of a node's neighbours.
 NEIGHBOURS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
@@ -164,10 +164,11 @@ def closest_points(X, V, F):
         Its barycentric coordinates in that triangle (non-negative, summing to one).
     distance : (k,) float64
 
-    Hint: the closest point of one triangle is one of its corners, a point of one of its
-    edges or a point inside it, depending on the region of the triangle's plane the point
-    projects to (seven regions, told apart by dot products with the edges). Work on
-    (points x triangles) arrays in chunks, then keep the nearest triangle of each point.
+    Hint: the closest point of one triangle is the orthogonal projection onto its plane
+    when that falls inside the triangle, and otherwise the nearest of the closest points of
+    its three edges (segments, ends included). Find the nearest triangle of each point on
+    (points x triangles) arrays, in chunks of points so that memory stays bounded, then the
+    barycentric coordinates in that triangle only.
     Not the nearest cage vertex: its hat functions are 1 at one vertex and break linear
     reproduction.
     """

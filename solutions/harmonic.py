@@ -54,8 +54,8 @@ ON_CAGE_EPS = 1e-12
 PAIRS_PER_CHUNK = 1 << 16
 
 #: Largest number of entries (rows x columns) of the arrays of one block of columns in
-#: :func:`multigrid_solve` (2^21 float64: 16 MB).
-BLOCK_ENTRIES = 1 << 21
+#: :func:`multigrid_solve` (2^19 float64: 4 MB).
+BLOCK_ENTRIES = 1 << 19
 
 #: The six axis directions of a node's neighbours.
 NEIGHBOURS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
@@ -111,24 +111,55 @@ def _dot(X, Y):
     return np.einsum("...i,...i->...", X, Y)
 
 
-def _squared_distances(X, A, B, C):
-    """Squared distances (...) from points X to triangles (A, B, C), all (..., 3) and
-    broadcastable: to the orthogonal projection onto the plane when it falls inside the
-    triangle, else to the nearest of the three edges (segments, ends included)."""
+def _projection(X, A, B, C):
+    """Barycentric coordinates (..., 3) of the orthogonal projections of the points X onto
+    the planes of the triangles (A, B, C), all (..., 3) and broadcastable."""
     ab, ac, ax = B - A, C - A, X - A
     d00, d01, d11 = _dot(ab, ab), _dot(ab, ac), _dot(ac, ac)
     d20, d21 = _dot(ax, ab), _dot(ax, ac)
     det = d00 * d11 - d01 * d01                    # > 0 for a non-degenerate triangle
     v = (d11 * d20 - d01 * d21) / det
     w = (d00 * d21 - d01 * d20) / det
+    return np.stack([1.0 - v - w, v, w], axis=-1)
+
+
+def _on_segment(X, P0, P1):
+    """Closest point of the segments [P0, P1] to X: its parameter t in [0, 1] (...) and
+    the squared distance (...)."""
+    edge = P1 - P0
+    t = np.clip(_dot(X - P0, edge) / _dot(edge, edge), 0.0, 1.0)
+    D = X - P0 - t[..., None] * edge
+    return t, _dot(D, D)
+
+
+def _squared_distances(X, A, B, C):
+    """Squared distances (...) from points X to triangles (A, B, C), all (..., 3) and
+    broadcastable: to the orthogonal projection onto the plane when it falls inside the
+    triangle, else to the nearest of the three edges (segments, ends included).
+
+    The same steps as :func:`_projection` and :func:`_on_segment`, written per coordinate:
+    for many point-triangle pairs this spares the (..., 3) temporaries, and the
+    per-triangle quantities are computed once per triangle rather than once per pair."""
+    x, a, b, c = (np.moveaxis(np.asarray(Y, dtype=np.float64), -1, 0) for Y in (X, A, B, C))
+    ab, ac = b - a, c - a                                 # per triangle
+    d00, d01, d11 = (ab * ab).sum(0), (ab * ac).sum(0), (ac * ac).sum(0)
+    det = d00 * d11 - d01 * d01
+    normal = np.cross(ab, ac, axis=0)
+    unit_normal = normal / np.sqrt((normal * normal).sum(0))
+    ax = [x[k] - a[k] for k in range(3)]                  # per pair
+    d20 = ax[0] * ab[0] + ax[1] * ab[1] + ax[2] * ab[2]
+    d21 = ax[0] * ac[0] + ax[1] * ac[1] + ax[2] * ac[2]
+    v = (d11 * d20 - d01 * d21) / det
+    w = (d00 * d21 - d01 * d20) / det
     inside = (v >= 0) & (w >= 0) & (v + w <= 1)
-    normal = np.cross(ab, ac)
-    dist2 = np.where(inside, _dot(ax, normal) ** 2 / _dot(normal, normal), np.inf)
-    for P0, P1 in ((A, B), (B, C), (C, A)):
-        edge = P1 - P0
-        t = np.clip(_dot(X - P0, edge) / _dot(edge, edge), 0.0, 1.0)
-        D = X - P0 - t[..., None] * edge
-        dist2 = np.where(inside, dist2, np.minimum(dist2, _dot(D, D)))
+    height = ax[0] * unit_normal[0] + ax[1] * unit_normal[1] + ax[2] * unit_normal[2]
+    dist2 = np.where(inside, height * height, np.inf)
+    for p0, p1 in ((a, b), (b, c), (c, a)):
+        edge = p1 - p0
+        d = [x[k] - p0[k] for k in range(3)]
+        t = np.clip((d[0] * edge[0] + d[1] * edge[1] + d[2] * edge[2]) / (edge * edge).sum(0), 0.0, 1.0)
+        r2 = sum((d[k] - t * edge[k]) ** 2 for k in range(3))
+        np.minimum(dist2, r2, out=dist2)          # (inside: no edge is nearer than the plane)
     return dist2
 
 
@@ -139,22 +170,13 @@ def _closest_on_triangles(X, A, B, C):
     If the orthogonal projection onto the triangle's plane falls inside the triangle, it is
     the closest point; otherwise the closest point lies on the triangle's border, and is the
     nearest of the closest points of the three edges (each a segment, ends included)."""
-    ab, ac, ax = B - A, C - A, X - A
-    d00, d01, d11 = _dot(ab, ab), _dot(ab, ac), _dot(ac, ac)
-    d20, d21 = _dot(ax, ab), _dot(ax, ac)
-    det = d00 * d11 - d01 * d01                    # > 0 for a non-degenerate triangle
-    v = (d11 * d20 - d01 * d21) / det
-    w = (d00 * d21 - d01 * d20) / det
-    bary = np.stack([1.0 - v - w, v, w], axis=-1)
+    bary = _projection(X, A, B, C)
     inside = (bary >= 0).all(axis=-1)
     Y = bary[..., :1] * A + bary[..., 1:2] * B + bary[..., 2:] * C
     dist2 = np.where(inside, _dot(X - Y, X - Y), np.inf)
     corners = (A, B, C)
     for i, j in ((0, 1), (1, 2), (2, 0)):
-        P0, edge = corners[i], corners[j] - corners[i]
-        t = np.clip(_dot(X - P0, edge) / _dot(edge, edge), 0.0, 1.0)
-        D = X - P0 - t[..., None] * edge
-        d2 = _dot(D, D)
+        t, d2 = _on_segment(X, corners[i], corners[j])
         better = ~inside & (d2 < dist2)
         dist2 = np.where(better, d2, dist2)
         on_edge = np.zeros_like(bary)
@@ -256,10 +278,11 @@ def closest_points(X, V, F):
         Its barycentric coordinates in that triangle (non-negative, summing to one).
     distance : (k,) float64
 
-    Hint: the closest point of one triangle is one of its corners, a point of one of its
-    edges or a point inside it, depending on the region of the triangle's plane the point
-    projects to (seven regions, told apart by dot products with the edges). Work on
-    (points x triangles) arrays in chunks, then keep the nearest triangle of each point.
+    Hint: the closest point of one triangle is the orthogonal projection onto its plane
+    when that falls inside the triangle, and otherwise the nearest of the closest points of
+    its three edges (segments, ends included). Find the nearest triangle of each point on
+    (points x triangles) arrays, in chunks of points so that memory stays bounded, then the
+    barycentric coordinates in that triangle only.
     Not the nearest cage vertex: its hat functions are 1 at one vertex and break linear
     reproduction.
     """
@@ -475,17 +498,28 @@ def _hierarchy(A, mask, coarsest=1000):
     return levels, la.cho_factor(A.toarray())
 
 
+def _smooth(A, damped_inv_diag, R, X):
+    """One damped Jacobi sweep, in place: X += omega D^-1 (R - A X). (In place because the
+    arrays are large: every temporary costs fresh memory.)"""
+    T = A @ X
+    np.subtract(R, T, out=T)
+    T *= damped_inv_diag
+    X += T
+
+
 def _v_cycle(levels, coarse_factor, R, level=0, sweeps=2):
     """One V-cycle applied to the residuals R (n, m): approximately A^-1 R."""
     if level == len(levels):
         return la.cho_solve(coarse_factor, R)
     A, P, damped_inv_diag = levels[level]
-    X = damped_inv_diag * R
+    X = damped_inv_diag * R                       # the first sweep, from X = 0
     for _ in range(sweeps - 1):
-        X += damped_inv_diag * (R - A @ X)
-    X += P @ _v_cycle(levels, coarse_factor, P.T @ (R - A @ X), level + 1, sweeps)
+        _smooth(A, damped_inv_diag, R, X)
+    T = A @ X
+    np.subtract(R, T, out=T)                      # the residual, restricted to the coarse grid
+    X += P @ _v_cycle(levels, coarse_factor, P.T @ T, level + 1, sweeps)
     for _ in range(sweeps):
-        X += damped_inv_diag * (R - A @ X)
+        _smooth(A, damped_inv_diag, R, X)
     return X
 
 
@@ -505,12 +539,15 @@ def _block_cg(A, B, levels, coarse_factor, tol, max_iterations):
         Q = A @ D
         dq = np.einsum("ij,ij->j", D, Q)
         alpha = np.divide(rz, dq, out=np.zeros_like(rz), where=dq > 0)
-        U += alpha * D
-        R -= alpha * Q
+        Q *= alpha
+        R -= Q                                    # R -= alpha A D
+        Q = np.multiply(D, alpha, out=Q)
+        U += Q                                    # U += alpha D
         Z = _v_cycle(levels, coarse_factor, R)
         rz_new = np.einsum("ij,ij->j", R, Z)
         beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
-        D = Z + beta * D
+        D *= beta
+        D += Z                                    # D = Z + beta D
         rz = rz_new
     return U
 ### END SOLUTION
