@@ -5,3 +5,4 @@ root: chapters/intro
 chapters:
   - file: chapters/01_mvc
   - file: chapters/02_harmonic
+  - file: chapters/04_green
