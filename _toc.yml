@@ -5,4 +5,5 @@ root: chapters/intro
 chapters:
   - file: chapters/01_mvc
   - file: chapters/02_harmonic
+  - file: chapters/03_pmvc
   - file: chapters/04_green
