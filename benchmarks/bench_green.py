@@ -47,6 +47,7 @@ import numba                                                      # noqa: E402
 from cagelab import icosphere_cage, icosphere_inradius, load_cage, load_mesh   # noqa: E402
 from cagelab.fast_green import green_coordinates_fast            # noqa: E402
 from green_listing import listing_green                           # noqa: E402
+from bench_mvc import ball_points, cpu_model, load_average, timed  # noqa: E402  (chapter 1's helpers)
 
 GOAL = 13e6          # pairs/s on 2 threads (the issue)
 CPP = 6.7e6          # pairs/s, a compiled single-threaded C++ code on this machine (the issue)
@@ -57,42 +58,6 @@ def load_reference():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
-
-
-def ball_points(n, radius, seed):
-    """n points uniformly distributed in the ball of the given radius around the origin."""
-    rng = np.random.default_rng(seed)
-    X = rng.normal(size=(n, 3))
-    X /= np.linalg.norm(X, axis=1, keepdims=True)
-    return X * radius * rng.uniform(0.0, 1.0, size=(n, 1)) ** (1.0 / 3.0)
-
-
-def timed(function, repeat=1, min_time=0.0):
-    """(result, best time of one call) over ``repeat`` calls, and more until ``min_time``."""
-    best, total, calls = np.inf, 0.0, 0
-    while calls < repeat or total < min_time:
-        start = time.perf_counter()
-        result = function()
-        elapsed = time.perf_counter() - start
-        best, total, calls = min(best, elapsed), total + elapsed, calls + 1
-    return result, best
-
-
-def load_average():
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:
-        return "unknown"
-
-
-def cpu_model():
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def measure_case(name, P, V, F, n_listing, n_reference, ref, quick):

@@ -15,27 +15,13 @@ import math
 
 import numpy as np
 
+from lecture_listing import _cross, _dot, _norm, _sub   # the same 3-vector helpers
+
 __all__ = ["listing_green", "listing_point"]
-
-
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def _scale(a, s):
     return (a[0] * s, a[1] * s, a[2] * s)
-
-
-def _norm(a):
-    return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-
-
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def signed_solid_angle(a, b, c):

@@ -221,6 +221,17 @@ def stretch(impl, V, F, V_deformed):
     return s
 
 
+def stretch_svd(V, F, V_deformed):
+    """The tests' own stretch factors, by SVD."""
+    out = []
+    for tri in F:
+        B = np.stack([V[tri[1]] - V[tri[0]], V[tri[2]] - V[tri[0]]], 1)
+        B2 = np.stack([V_deformed[tri[1]] - V_deformed[tri[0]], V_deformed[tri[2]] - V_deformed[tri[0]]], 1)
+        sigma = np.linalg.svd(B2 @ np.linalg.pinv(B), compute_uv=False)[:2]
+        out.append(np.sqrt((sigma ** 2).sum() / 2))
+    return np.array(out)
+
+
 def random_triangles(n, seed):
     """n separate random triangles as a (V (3n, 3), F (n, 3)) soup."""
     rng = np.random.default_rng(seed)
@@ -234,13 +245,7 @@ def test_stretch_matches_singular_values(impl):
     V, F = random_triangles(200, seed=1)
     V_deformed = RNG.normal(size=V.shape)
     s = stretch(impl, V, F, V_deformed)
-    expected = []
-    for tri in F:
-        B = np.stack([V[tri[1]] - V[tri[0]], V[tri[2]] - V[tri[0]]], 1)           # 3 x 2
-        B2 = np.stack([V_deformed[tri[1]] - V_deformed[tri[0]], V_deformed[tri[2]] - V_deformed[tri[0]]], 1)
-        T = B2 @ np.linalg.pinv(B)                                                 # the linear map
-        sigma = np.linalg.svd(T, compute_uv=False)[:2]
-        expected.append(np.sqrt((sigma ** 2).sum() / 2))
+    expected = stretch_svd(V, F, V_deformed)
     check_close("stretch factor = sqrt((sigma_1^2 + sigma_2^2) / 2) (relative)", s / expected, 1.0, 1e-12)
 
 
@@ -274,17 +279,6 @@ def test_stretch_anisotropic(impl):
 
 def unit_normals(V, F):
     return unit(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]))
-
-
-def stretch_svd(V, F, V_deformed):
-    """The tests' own stretch factors, by SVD."""
-    out = []
-    for tri in F:
-        B = np.stack([V[tri[1]] - V[tri[0]], V[tri[2]] - V[tri[0]]], 1)
-        B2 = np.stack([V_deformed[tri[1]] - V_deformed[tri[0]], V_deformed[tri[2]] - V_deformed[tri[0]]], 1)
-        sigma = np.linalg.svd(B2 @ np.linalg.pinv(B), compute_uv=False)[:2]
-        out.append(np.sqrt((sigma ** 2).sum() / 2))
-    return np.array(out)
 
 
 def deformed(impl, phi, psi, V, F, V_deformed):

@@ -3,8 +3,6 @@
 faces and vertices; near edges within 1e-12 + 1e-16 size / distance, the condition of the
 coordinates there (both are that close to the 40-digit values, see tests/green/); the same
 errors; the same result whatever the number of threads."""
-import importlib.util
-
 import numba
 import numpy as np
 import pytest
@@ -12,20 +10,12 @@ from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from cagelab import CageError, as_cage, box_cage, icosphere_cage, l_cage
 from cagelab import fast_green
-from cagelab.exercises import ROOT
 from cagelab.fast_green import green_coordinates_fast
 
 from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, convex_hull_cage, face_normals
+from .test_reference_green import ref  # noqa: F401  (the fixture: solutions/green.py)
 
 TOL = 1e-12
-
-
-@pytest.fixture(scope="module")
-def ref():
-    spec = importlib.util.spec_from_file_location("reference_green", ROOT / "solutions" / "green.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def size(V):
