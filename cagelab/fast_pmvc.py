@@ -236,6 +236,12 @@ def _one_point(o, V, F, D, A, r, orientation, Wv, vertex_face, S0, Q, E1, E2, E2
             n = _face_polygon(Wv, F[j, 0], F[j, 1], F[j, 2], axis, ax1, ax2, sign, poly, proj)
             if n == 0:
                 continue
+            # the triangle's constants of the hit test, as local scalars (kept in registers)
+            e1x, e1y, e1z = E1[j, 0], E1[j, 1], E1[j, 2]
+            e2x, e2y, e2z = E2[j, 0], E2[j, 1], E2[j, 2]
+            sx, sy, sz = S0[j, 0], S0[j, 1], S0[j, 2]
+            qx, qy, qz = Q[j, 0], Q[j, 1], Q[j, 2]
+            e2q = E2Q[j]
             if n > 0:
                 xlo, xhi = np.inf, -np.inf
                 for c in range(n):
@@ -254,22 +260,22 @@ def _one_point(o, V, F, D, A, r, orientation, Wv, vertex_face, S0, Q, E1, E2, E2
                     p = i * r + kk
                     dx, dy, dz = D[base + p, 0], D[base + p, 1], D[base + p, 2]
                     # Moller-Trumbore, as in the reference: p = d x e2
-                    px = dy * E2[j, 2] - dz * E2[j, 1]
-                    py = dz * E2[j, 0] - dx * E2[j, 2]
-                    pz = dx * E2[j, 1] - dy * E2[j, 0]
-                    det = px * E1[j, 0] + py * E1[j, 1] + pz * E1[j, 2]
+                    px = dy * e2z - dz * e2y
+                    py = dz * e2x - dx * e2z
+                    pz = dx * e2y - dy * e2x
+                    det = px * e1x + py * e1y + pz * e1z
                     if det == 0.0:
                         continue
                     # one reciprocal instead of three divisions (the last bit may differ
                     # from the reference's)
                     inv = 1.0 / det
-                    s = E2Q[j] * inv                    # the distance first: depth test
+                    s = e2q * inv                       # the distance first: depth test
                     if not (s > 0.0 and s < best_s[p]):
                         continue
-                    u = (px * S0[j, 0] + py * S0[j, 1] + pz * S0[j, 2]) * inv
+                    u = (px * sx + py * sy + pz * sz) * inv
                     if u < -HIT_EPS:
                         continue
-                    w = (dx * Q[j, 0] + dy * Q[j, 1] + dz * Q[j, 2]) * inv
+                    w = (dx * qx + dy * qy + dz * qz) * inv
                     if w >= -HIT_EPS and u + w <= 1.0 + HIT_EPS:
                         best_s[p], best_t[p], best_u[p], best_v[p] = s, j, u, w
         # The face's samples, in ray order as the reference's bincount adds them.
