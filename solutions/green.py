@@ -51,7 +51,7 @@ FOUR_PI = 4.0 * np.pi
 #: diagonal is "on the cage", where the coordinates are not defined (see on_cage).
 ON_CAGE_EPS = 1e-13
 
-#: Point-triangle pairs processed at once: bounds the temporary memory (about 500 bytes
+#: Point-triangle pairs processed at once: bounds the temporary memory (about 800 bytes
 #: a pair) whatever the number of points.
 PAIRS_PER_CHUNK = 1 << 16
 
