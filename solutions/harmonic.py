@@ -49,8 +49,8 @@ OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
 #: it gets the hat functions exactly.
 ON_CAGE_EPS = 1e-12
 
-#: Query points and triangles handled at once by the closest-point search: bounds the
-#: temporary memory (about 400 bytes a pair).
+#: Point-triangle pairs handled at once by the closest-point search: bounds the
+#: temporary memory (a few hundred bytes a pair).
 PAIRS_PER_CHUNK = 1 << 16
 
 #: Largest number of entries (rows x columns) of the arrays of one block of columns in
