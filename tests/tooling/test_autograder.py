@@ -29,7 +29,7 @@ def gradings(tmp_path_factory):
             shutil.copy(path, directory / path.name)
         target = directory / f"{module}.py"
         target.write_text(apply_edits(target.read_text(), edits))
-        jobs[name] = (directory, [module])
+        jobs[f"{module}: {name}"] = (directory, [module])
     with ThreadPoolExecutor(max_workers=2) as pool:
         # Mutants are graded on their own chapter's visible tests; the reference and the
         # stubs on every chapter, hidden tests included.
@@ -68,13 +68,14 @@ def test_points_add_up(gradings, chapter):
         assert table[e.id]["max_points"] == e.points, (e.id, table[e.id]["max_points"], e.points)
 
 
-@pytest.mark.parametrize("mutant", MUTANTS, ids=[m[0] for m in MUTANTS])
+@pytest.mark.parametrize("mutant", MUTANTS, ids=[f"{m[1]}: {m[0]}" for m in MUTANTS])
 def test_mutant_loses_points(gradings, mutant):
     name, module, _, must_fail = mutant
-    results = {r["name"].split("[")[0]: r for r in gradings[name]}
+    graded = gradings[f"{module}: {name}"]
+    results = {r["name"].split("[")[0]: r for r in graded}
     full = sum(r["points"] for r in gradings["reference"] if f"tests/{module}/" in r["nodeid"]
                and not r["hidden"])
-    got = sum(r["points"] for r in gradings[name] if r["passed"])
+    got = sum(r["points"] for r in graded if r["passed"])
     assert got < full, f"{name}: scores full marks"
     for test in must_fail:
         assert not results[test]["passed"], f"{name}: {test} should fail"
