@@ -128,12 +128,12 @@ def main(argv=None):
         fast1 = rate["(c) numba fast, 1 thread"]
         fast2 = rate.get("(c) numba fast, 2 threads", fast1)
         summaries.append(
-            f"{name}: fast (2 threads) {fast2 / 1e6:.1f} M pairs/s = {fast2 / GOAL:.2f} x the goal of 13 M, "
-            f"{fast2 / CPP:.2f} x the C++ code's 6.7 M; fast/numpy {fast1 / rate['(b) numpy reference']:.0f}x "
-            f"(1 thread), fast/listing {fast2 / rate['(a) listing port, Python']:.0f}x; "
-            f"2 threads/1 thread {fast2 / fast1:.2f}; max|fast - reference| {check['fast - reference']:.1e}, "
-            f"threads 1 == 2 bitwise: {check['threads 1 == 2']}, "
-            f"max|listing - reference| {check['listing - reference']:.1e}")
+            f"{name}: fast {fast1 / 1e6:.1f} M pairs/s on 1 thread, {fast2 / 1e6:.1f} M on 2 threads "
+            f"({fast2 / GOAL:.2f} x the goal of 13 M on 2 threads; the C++ code's 6.7 M on 1 thread: "
+            f"{fast1 / CPP:.2f} x); fast/numpy {fast1 / rate['(b) numpy reference']:.0f}x (1 thread), "
+            f"fast/listing {fast2 / rate['(a) listing port, Python']:.0f}x; 2 threads/1 thread {fast2 / fast1:.2f}; "
+            f"max|fast - reference| {check['fast - reference']:.1e}, threads 1 == 2 bitwise: "
+            f"{check['threads 1 == 2']}, max|listing - reference| {check['listing - reference']:.1e}")
     print()
     for line in summaries:
         print(line)

@@ -27,10 +27,10 @@ the cage's diagonal to a corner, to an edge between its ends, or to a face's pla
 the face), from the quantities it already has; the wrapper then raises the reference's
 error.
 
-Memory: the outputs (n, m) and (n, t), and per thread scratch of O(m + t) numbers. The
-threads (``prange``) share the points out in contiguous blocks; every point is computed by
-the same operations whatever the thread, so the result does not depend on the number of
-threads, bit for bit. The first call compiles (a few seconds; ``cache=True`` keeps the
+Memory: the outputs (n, m) and (n, t), and per block of points scratch of O(m + t)
+numbers. The threads (``prange``) take blocks of ``BLOCK`` points one at a time; every
+point is computed by the same operations whatever the thread, so the result does not
+depend on the number of threads, bit for bit. The first call compiles (a few seconds; ``cache=True`` keeps the
 machine code in ``__pycache__`` for later processes).
 """
 from __future__ import annotations
@@ -54,6 +54,11 @@ ON_CAGE_EPS = 1e-13
 _JIT = dict(cache=True, fastmath=False, error_model="numpy")
 
 _INV_4PI = 1.0 / (4.0 * math.pi)
+
+#: Points per block of work. The threads take blocks one at a time (a chunk size of one
+#: block), so that a thread slowed down by another process on a shared machine does not
+#: hold the others up at the end, as a fixed half of the points each would.
+BLOCK = 32
 
 
 def cage_edges(F):
@@ -158,17 +163,18 @@ def _one_point(px, py, pz, V, F, edges, edge_length, tri_edges, tri_sign, N, twi
 
 @njit(parallel=True, **_JIT)
 def _green_kernel(P, V, F, edges, edge_length, tri_edges, tri_sign, N, twice_area, M, tol,
-                  workers, phi, psi, touching):
-    """Fill phi (n, m), psi (n, t) and touching (n,) for the points P (n, 3); each of the
-    ``workers`` threads takes a contiguous share of the points and its own scratch."""
+                  phi, psi, touching):
+    """Fill phi (n, m), psi (n, t) and touching (n,) for the points P (n, 3), in blocks of
+    BLOCK points; a thread takes one block at a time (see green_coordinates_fast) and
+    allocates its scratch per block."""
     n, m, ne = P.shape[0], V.shape[0], edges.shape[0]
-    for w in prange(workers):
+    for b in prange((n + BLOCK - 1) // BLOCK):
         E = np.empty((m, 3))
         r = np.empty(m)
         cross = np.empty((ne, 3))
         dot = np.empty(ne)
         C = np.empty(ne)
-        for p in range(w * n // workers, (w + 1) * n // workers):
+        for p in range(b * BLOCK, min((b + 1) * BLOCK, n)):
             touching[p] = _one_point(P[p, 0], P[p, 1], P[p, 2], V, F, edges, edge_length,
                                      tri_edges, tri_sign, N, twice_area, M, tol, E, r, cross,
                                      dot, C, phi[p], psi[p])
@@ -219,8 +225,9 @@ def green_coordinates_fast(P, V, F, threads=None):
     previous = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        _green_kernel(P, V, F, edges, edge_length, tri_edges, tri_sign, N, twice_area, M, tol,
-                      max(1, min(threads, len(P))), phi, psi, touching)
+        with numba.parallel_chunksize(1):
+            _green_kernel(P, V, F, edges, edge_length, tri_edges, tri_sign, N, twice_area, M, tol,
+                          phi, psi, touching)
     finally:
         numba.set_num_threads(previous)
     if touching.any():
