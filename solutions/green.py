@@ -21,15 +21,15 @@ The resulting coordinates
 Outside the cage the same integrals give ``sum phi = 0`` and reproduce 0, not the point:
 :func:`green_coordinates` returns them as they are (they are harmonic there too), and
 :func:`extend_across_face` continues the inside coordinates across a face for points
-that left the cage through it (Lipman et al., section 3.2). Points on the cage itself
+that left the cage through it (as Lipman et al. propose). Points on the cage itself
 are rejected.
 
 Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles counter-clockwise
 seen from outside (outward normals; the orientation matters here, unlike for MVC),
 ``P`` (n, 3) query points. Arrays of one triangle's corners put the corner on the
 last-but-one axis: ``E[..., k, :] = v_k - eta``. Corner indices are cyclic: ``k + 1`` and
-``k - 1`` are taken mod 3, and edge ``k`` is the edge opposite corner ``k``, from corner
-``k + 1`` to corner ``k - 1``.
+``k - 1`` are taken mod 3, and edge ``k`` is the edge opposite corner ``k``, joining corners
+``k + 1`` and ``k - 1``.
 
 Library calls you may not use in these exercises: any ready-made Green coordinates
 implementation, and ``cagelab.fast_green`` (the course's compiled version of this file).
