@@ -10,7 +10,7 @@ from __future__ import annotations
 import mpmath
 import numpy as np
 
-mpmath.mp.dps = 40
+DIGITS = 40
 
 
 def _vec(x):
@@ -35,6 +35,11 @@ def _norm(a):
 
 def triangle_terms_exact(eta, corners):
     """(phi (3,), psi) of the triangle ``corners`` (3, 3) seen from ``eta`` (3,)."""
+    with mpmath.workdps(DIGITS):
+        return _terms(eta, corners)
+
+
+def _terms(eta, corners):
     v = [_vec(c) for c in corners]
     p = _vec(eta)
     e = [_sub(vk, p) for vk in v]
