@@ -3,22 +3,35 @@
 Read this beside ``solutions/pmvc.py``: :func:`positive_mean_value_coordinates_fast` casts
 the same rays (the pixel centres of a ``resolution x resolution`` cube map per face), finds
 the same first hits with the same Moller-Trumbore test and tolerance ``HIT_EPS``, weights
-them by the same exact pixel solid angles and adds them up in the same order. It agrees
-with the reference to 1e-12 (``tests/tooling/test_fast_pmvc.py``); the last bits differ
-because numpy's ``einsum`` and matrix products add the products of a dot product in their
-own order.
+them by the same exact pixel solid angles and adds them up per vertex in the same order of
+rays. It agrees with the reference to 1e-12 (``tests/tooling/test_fast_pmvc.py``); the last
+bits differ because numpy's ``einsum`` and matrix products add the products of a dot
+product in their own order, and because the hit test multiplies by one reciprocal where the
+reference divides three times.
 
 What makes it fast is the order of the loops, the way a GPU rasterises: per point and per
-cube face, each triangle is projected onto the face's plane and tested only against the
-pixels whose centres fall into its projected bounding box (grown by one pixel, a margin
-far wider than ``HIT_EPS``), with a depth buffer keeping the nearest hit per pixel. The
-reference tests every ray against every triangle: 6 r^2 t tests per point, where this
-path does a few times 6 r^2 (each pixel is covered by the few triangles that project onto
-it). A triangle with corners on both sides of a face's plane projects to an unbounded
-region: it is tested against the whole face; one with every corner behind the face's
-plane cannot be hit through that face and is skipped. Triangles are taken in index order
-and a hit replaces the pixel's current one only when strictly nearer, so equal distances
-keep the lowest triangle index, as ``np.argmin`` does in the reference.
+cube face, each triangle is projected onto the face and tested only against the pixels
+whose centres fall inside its projection, with a depth buffer keeping the nearest hit per
+pixel. The reference tests every ray against every triangle, 6 r^2 t tests per point;
+here each pixel is tested against the few triangles that project onto it (on the ant's
+cage about 1.04 per pixel). Three things make the projection safe:
+
+* the triangle is first grown about its centroid by the factor 1 + 4 HIT_EPS, so that it
+  holds every point the reference's tolerant hit test accepts, and then clipped against the
+  four planes of the face's pyramid of rays (Sutherland-Hodgman) before it is projected;
+  a triangle with all three corners in one face's pyramid needs no clipping and is tried on
+  that face only;
+* each pixel row's span is widened by ``SPAN_MARGIN`` (1e-6 of a face's half-width), far
+  more than the rounding of the projection; a clipped corner that comes so close to the
+  point that the projection cannot be trusted (``CLOSE``) makes the whole face be tested;
+* a triangle the point sees from its back (the point on the outer side of its plane) is
+  skipped: from inside a closed cage a ray's first hit always leaves the cage, so it
+  crosses that triangle's plane from the inner side (a triangle whose plane holds the
+  point up to rounding is kept).
+
+Triangles are taken in index order and a hit replaces the pixel's current one only when
+strictly nearer, so equal distances keep the lowest triangle index, as ``np.argmin`` does in
+the reference.
 
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
@@ -210,9 +223,10 @@ def _one_point(o, V, F, D, A, r, orientation, Wv, vertex_face, S0, Q, E1, E2, E2
         Q[j, 1] = S0[j, 2] * E1[j, 0] - S0[j, 0] * E1[j, 2]
         Q[j, 2] = S0[j, 0] * E1[j, 1] - S0[j, 1] * E1[j, 0]
         E2Q[j] = E2[j, 0] * Q[j, 0] + E2[j, 1] * Q[j, 1] + E2[j, 2] * Q[j, 2]
-        # e2 . ((origin - a) x e1) = -(a - origin) . (e1 x e2): positive when the point is
-        # on the inner side of the triangle (outward normal e1 x e2 times ``orientation``),
-        # up to a margin for points within rounding of the plane.
+        # e2 . ((origin - a) x e1) = (origin - a) . (e1 x e2): negative, times
+        # ``orientation`` (+1 for outward faces), when the point is on the inner side of the
+        # triangle's plane, the only side from which a first hit can reach it; a margin keeps
+        # the triangles whose plane holds the point up to rounding.
         n_len = math.sqrt((E1[j, 1] * E2[j, 2] - E1[j, 2] * E2[j, 1]) ** 2
                           + (E1[j, 2] * E2[j, 0] - E1[j, 0] * E2[j, 2]) ** 2
                           + (E1[j, 0] * E2[j, 1] - E1[j, 1] * E2[j, 0]) ** 2)

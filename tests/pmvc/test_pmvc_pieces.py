@@ -8,7 +8,7 @@ from scipy.spatial import cKDTree
 
 from cagelab.autograder.checks import call, check_all, check_close, check_shape
 
-from ..conftest import CAGES, inside_points, outside_points
+from ..conftest import CAGES, inside_points
 from . import brute_force
 
 ex = pytest.mark.exercise
