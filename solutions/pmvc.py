@@ -287,8 +287,9 @@ def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
         Cage triangles (closed, manifold, consistently oriented; either orientation).
     resolution : int
         Pixels per side of each cube-map face (:func:`cube_map_directions`): ``6
-        resolution**2`` rays per point. The default, 32, is within about 1e-3 of the
-        integral on the ant's cage (measured in the chapter).
+        resolution**2`` rays per point. At the default, 32, the weights of points inside
+        the ant's cage are within 1e-4 (median) to 1.6e-3 (worst of 3000 points) of a
+        computation at resolution 128 (``benchmarks/bench_pmvc.py``).
 
     Returns
     -------
