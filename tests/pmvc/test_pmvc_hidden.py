@@ -1,15 +1,15 @@
-"""Chapter 3, hidden tests (run at grading, shown after the grades are published):
-random cages a student has never seen."""
+"""Chapter 3, hidden tests (run at grading, shown after the grades are published): the
+comparison with an independent brute force, and random cages a student has never seen."""
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cagelab import icosphere_cage
-from cagelab.autograder.checks import call, check_all, check_close
+from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close
 from cagelab.fast_mvc import mean_value_coordinates_fast
 
-from ..conftest import convex_hull_cage, inside_points
-from . import brute_force
+from ..conftest import CAGES, convex_hull_cage, inside_points
+from . import brute_force_hidden as brute_force
 
 
 def star_cage(seed):
@@ -53,3 +53,28 @@ def test_random_star_shaped_cages(impl, seed):
     check_all("non-negativity (random star-shaped cage)", W >= 0, W.min(1), points=P)
     check_close("partition of unity (random star-shaped cage)", W.sum(1), 1.0, 1e-13, points=P)
     check_close("linear reproduction (random star-shaped cage)", W @ V, P, 1e-12, points=P)
+
+
+@pytest.mark.exercise("3.5", points=1)
+def test_agrees_with_brute_force(impl):
+    """At the same resolution (6) the coordinates equal those of an independent brute-force
+    computation (its own rays, intersections and sums) to 1e-12, inside the non-convex
+    cages, and at the box's centre, where rays run exactly through edges."""
+    def test(name, V, F):
+        P = inside_points(V, F, 3, seed=56)
+        if name == "L":
+            P = np.vstack([P, [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]]])
+        W = call(impl.pmvc.positive_mean_value_coordinates, P, V, F, resolution=6)
+        check_close("PMVC = brute force at resolution 6", W, brute_force.pmvc(P, V, F, 6), 1e-12, points=P,
+                    hint="first hit only, A / distance times the hit's barycentric coordinates")
+    for name in ["L", "notched", "ant"]:
+        V, F = CAGES[name]
+        try:
+            test(name, V, F)
+        except PropertyFailure as e:
+            raise PropertyFailure(f"[{name} cage] {e}") from None
+    V, F = CAGES["box"]
+    P = np.array([[0.0, 0.0, 0.0]])
+    W = call(impl.pmvc.positive_mean_value_coordinates, P, V, F, resolution=6)
+    check_close("[box cage] PMVC = brute force at the centre (rays through edges)", W,
+                brute_force.pmvc(P, V, F, 6), 1e-12, points=P)

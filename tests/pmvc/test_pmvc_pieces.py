@@ -2,14 +2,16 @@
 rays and their solid angles, the first hit of a ray, one sample's contribution, the sum
 per cage vertex). Each test states the property it checks and its tolerance.
 """
+import itertools
+
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from cagelab.autograder.checks import call, check_all, check_close, check_shape
+from cagelab.geometry import winding_number
 
-from ..conftest import CAGES, inside_points
-from . import brute_force
+from ..conftest import CAGES, face_normals, inside_points
+from . import helpers
 
 ex = pytest.mark.exercise
 
@@ -25,27 +27,24 @@ def directions(impl, r):
     return D, A
 
 
-def matched(D, expected):
-    """Index into D of the direction nearest to each expected direction, and the distance."""
-    distance, index = cKDTree(D).query(expected)
-    return index, distance
-
-
 # ------------------------------------------------- Exercise 3.1: the cube map's rays
 
 @ex("3.1", points=1)
 def test_directions_are_the_pixel_centres(impl):
     """The directions are the unit vectors through the centres of the r x r pixels of
-    each face of the cube [-1, 1]^3, each once (1e-14, in any order; r = 1, 3, 8)."""
+    each face of the cube [-1, 1]^3, each once (pixel indices integers to 1e-12, in any
+    order; r = 1, 3, 8)."""
     for r in (1, 3, 8):
         D, _ = directions(impl, r)
         check_close(f"|D| = 1 (r = {r})", np.linalg.norm(D, axis=1), 1.0, 1e-14)
-        expected, _, _ = brute_force.cube_map(r)
-        index, distance = matched(D, expected)
-        check_close(f"every pixel centre's direction is in D (r = {r})", distance, 0.0, 1e-14, points=expected,
-                    hint="centres at c_i = (2 i + 1 - r) / r on each face, then normalised")
-        check_all(f"each pixel has its own direction (r = {r})", [len(np.unique(index)) == len(D)],
-                  [len(np.unique(index))])
+        axis, sign, i, j = helpers.pixels_of(D, r)
+        index = np.stack([i, j], axis=1)
+        check_close(f"each direction goes through a pixel centre (r = {r})", index, np.round(index), 1e-12,
+                    points=D, hint="centres at c_i = (2 i + 1 - r) / r on each face, then normalised")
+        cells = {(a, s, int(round(x)), int(round(y))) for a, s, x, y in zip(axis, sign, i, j)
+                 if 0 <= round(x) < r and 0 <= round(y) < r}
+        check_all(f"every pixel of the 6 faces has its direction, once (r = {r})",
+                  [len(cells) == 6 * r * r], [len(cells)])
 
 
 @ex("3.1", points=1)
@@ -54,10 +53,10 @@ def test_solid_angles_of_the_pixels(impl):
     two flat triangles (1e-14), and they add up to 4 pi (1e-12); r = 1, 2, 7, 16."""
     for r in (1, 2, 7, 16):
         D, A = directions(impl, r)
-        expected_D, expected_A, _ = brute_force.cube_map(r)
-        index, _ = matched(D, expected_D)
+        axis, sign, i, j = helpers.pixels_of(D, r)
+        expected = helpers.pixel_solid_angles(axis, sign, np.round(i), np.round(j), r)
         check_close(f"sum of the solid angles = 4 pi (r = {r})", np.array([A.sum()]), 4 * np.pi, 1e-12)
-        check_close(f"solid angle of each pixel (r = {r})", A[index], expected_A, 1e-14, points=expected_D,
+        check_close(f"solid angle of each pixel (r = {r})", A, expected, 1e-14, points=D,
                     hint="pixels near a cube corner subtend less than those at a face's centre: "
                          "use the exact solid angle of the pixel, not 4 pi / (6 r^2)")
 
@@ -88,7 +87,9 @@ def test_directions_spread_evenly(impl):
 # ------------------------------------------------ Exercise 3.2: the first hit of a ray
 
 def rays(r=8):
-    return brute_force.cube_map(r)[0]
+    D = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))       # a test's own rays:
+    D = np.vstack([D, np.random.default_rng(r).normal(size=(6 * r * r, 3))])   # diagonals, random
+    return D / np.linalg.norm(D, axis=1, keepdims=True)
 
 
 def hits(impl, origin, D, V, F):
@@ -121,37 +122,43 @@ def test_hits_lie_on_their_triangle(impl):
 @ex("3.2", points=2)
 def test_first_hit_is_the_nearest(impl):
     """Inside non-convex cages (L, notched box, the ant's) a ray may cross the cage three
-    times or more: the hit returned is the nearest one in front of the point (distance
-    relative 1e-12, against an independent intersection of every ray with every triangle)."""
+    times or more; the hit returned must be the first: in front of the point (dist > 0),
+    leaving the cage there (the ray crosses its triangle from the inside, D . n > 0), and
+    with the whole way to it inside the cage (winding number > 1/2 at 19 points along it)."""
     D = rays()
     for name in ["L", "notched", "ant"]:
         V, F = CAGES[name]
-        for origin in inside_points(V, F, 4, seed=22):
-            tri, dist, B = hits(impl, origin, D, V, F)
-            s, _ = brute_force.all_hits(origin, D, V, F)
-            several = np.isfinite(np.sort(s, axis=1)[:, 1]).mean()
-            check_close(f"[{name} cage] distance to the first hit ({several:.0%} of the rays cross "
-                        "the cage more than once)", dist / size(V), s.min(axis=1) / size(V), 1e-12,
-                        points=D, hint="keep the smallest positive distance per ray; ignore hits "
-                                       "behind the point (s <= 0)")
+        N = face_normals(V, F)
+        for origin in inside_points(V, F, 3, seed=22):
+            tri, dist, _ = hits(impl, origin, D, V, F)
+            check_all(f"[{name} cage] the hit lies in front of the point (dist > 0)", dist > 0, dist, points=D,
+                      hint="ignore intersections behind the point (s <= 0)")
+            check_all(f"[{name} cage] the ray leaves the cage at its first hit (D . n > 0)",
+                      np.einsum("kx,kx->k", D, N[tri]) > 0, tri, points=D)
+            fractions = np.linspace(0.05, 0.95, 19)
+            X = origin + (fractions[None, :, None] * dist[:, None, None]) * D[:, None, :]   # (k, 19, 3)
+            inside = (winding_number(X.reshape(-1, 3), V, F) > 0.5).reshape(len(D), -1)
+            check_all(f"[{name} cage] the way to the hit stays inside the cage (no nearer crossing)",
+                      inside, inside.mean(axis=1), points=D,
+                      hint="keep the smallest positive distance per ray, over all triangles")
 
 
 @ex("3.2", points=1)
 def test_no_cracks_through_edges_and_vertices(impl):
-    """Rays that pass exactly through a cage edge or vertex (from the box's centre and the
-    L's cube centres, even resolutions put pixel centres on the faces' diagonals) hit, at
-    the right distance (1e-12)."""
-    for name, origins in [("box", [[0.0, 0.0, 0.0]]), ("L", [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])]:
-        V, F = CAGES[name]
-        for r in [2, 4, 6]:
-            D = rays(r)
-            for origin in np.array(origins):
-                tri, dist, _ = hits(impl, origin, D, V, F)
-                check_all(f"[{name} cage, r = {r}] rays through edges hit (tri >= 0)", tri >= 0, tri, points=D,
-                          hint="accept barycentric coordinates down to -HIT_EPS")
-                s, _ = brute_force.all_hits(origin, D, V, F)
-                check_close(f"[{name} cage, r = {r}] distance along rays through edges", dist, s.min(axis=1),
-                            1e-12, points=D)
+    """Rays that pass exactly through a cage edge or vertex hit: from the box's centre
+    (rays through the faces' diagonals, the edges and the corners, at the distance to the
+    box's surface, 1e-12) and from the centres of the L's cubes."""
+    D = helpers.edge_rays(20)
+    V, F = CAGES["box"]
+    tri, dist, _ = hits(impl, np.zeros(3), D, V, F)
+    check_all("[box cage] rays through edges and corners hit (tri >= 0)", tri >= 0, tri, points=D,
+              hint="accept barycentric coordinates down to -HIT_EPS")
+    check_close("[box cage] distance along rays through edges", dist, helpers.box_hit_distance(np.zeros(3), D),
+                1e-12, points=D)
+    V, F = CAGES["L"]
+    for origin in np.array([[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [0.5, 1.5, 0.5]]):
+        tri, _, _ = hits(impl, origin, D, V, F)
+        check_all(f"[L cage] rays through edges hit from {origin.tolist()} (tri >= 0)", tri >= 0, tri, points=D)
 
 
 @ex("3.2", points=1)
@@ -162,13 +169,12 @@ def test_rays_that_miss(impl):
     origin = np.array([3.0, 0.2, -0.1])
     D = rays()
     tri, dist, B = hits(impl, origin, D, V, F)
-    away = D[:, 0] > 0
-    check_all("rays away from the cage: tri = -1", tri[away] == -1, tri[away], points=D[away])
-    check_all("rays away from the cage: dist = inf", np.isinf(dist[away]), dist[away], points=D[away])
-    check_close("rays away from the cage: B = 0", B[away], 0.0, 0.0, points=D[away])
-    s, _ = brute_force.all_hits(origin, D, V, F)
-    seen = np.isfinite(s.min(axis=1))
-    check_close("distance to the box's near side", dist[seen], s.min(axis=1)[seen], 1e-12, points=D[seen])
+    expected = helpers.box_hit_distance(origin, D)
+    away = ~np.isfinite(expected)
+    check_all("rays that miss the cage: tri = -1", tri[away] == -1, tri[away], points=D[away])
+    check_all("rays that miss the cage: dist = inf", np.isinf(dist[away]), dist[away], points=D[away])
+    check_close("rays that miss the cage: B = 0", B[away], 0.0, 0.0, points=D[away])
+    check_close("distance to the box's near side", dist[~away], expected[~away], 1e-12, points=D[~away])
 
 
 # ------------------------------------------------ Exercise 3.3: one sample's contribution

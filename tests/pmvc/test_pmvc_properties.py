@@ -8,7 +8,8 @@ rounding at every resolution (1e-12); partition of unity and non-negativity hold
 construction. Closeness to the integral (MVC itself on convex cages) is an approximation
 whose error falls with the resolution: about 0.13 / r^2 on the course's convex cages.
 MVC come from the course's compiled chapter 1 (cagelab.fast_mvc), the fine reference of
-the convergence test from the course's compiled chapter 3 (cagelab.fast_pmvc).
+the convergence test from the course's compiled chapter 3 (cagelab.fast_pmvc). The
+comparison with an independent brute force at the same resolution is a hidden test.
 """
 import numpy as np
 import pytest
@@ -18,7 +19,6 @@ from cagelab.fast_mvc import mean_value_coordinates_fast
 from cagelab.fast_pmvc import positive_mean_value_coordinates_fast
 
 from ..conftest import CAGES, convex_hull_cage, face_normals, inside_points
-from . import brute_force
 
 ex = pytest.mark.exercise
 CONVEX = ["box", "bar", "tetrahedron"]
@@ -136,22 +136,3 @@ def test_converges_with_resolution(impl):
                   [errors[16]], hint="a sampler that is not uniform converges to the wrong integral")
         check_close(f"error at resolution 16 ({summary})", pmvc(impl, P, V, F, 16), fine, 5e-3, points=P)
     each_cage(["L", "ant"], test)
-
-
-@ex("3.5", points=1)
-def test_agrees_with_brute_force(impl):
-    """At the same resolution (6) the coordinates equal those of an independent brute-force
-    computation (its own rays, intersections and sums) to 1e-12, inside the non-convex
-    cages, and at the box's centre, where rays run exactly through edges."""
-    def test(name, V, F):
-        P = inside_points(V, F, 3, seed=56)
-        if name == "L":
-            P = np.vstack([P, [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]]])
-        check_close("PMVC = brute force at resolution 6", pmvc(impl, P, V, F, 6),
-                    brute_force.pmvc(P, V, F, 6), 1e-12, points=P,
-                    hint="first hit only, A / distance times the hit's barycentric coordinates")
-    each_cage(NONCONVEX, test)
-    V, F = CAGES["box"]
-    P = np.array([[0.0, 0.0, 0.0]])
-    check_close("[box cage] PMVC = brute force at the centre (rays through edges)", pmvc(impl, P, V, F, 6),
-                brute_force.pmvc(P, V, F, 6), 1e-12, points=P)

@@ -16,7 +16,7 @@ ALL_HITS_COUNTED = '''    D, A = cube_map_directions(resolution)
 MUTANTS = [
     ("all hits along a ray counted instead of the first", "pmvc", [
         ("REPLACE_BODY:positive_mean_value_coordinates", ALL_HITS_COUNTED),
-    ], ["test_linear_reproduction", "test_agrees_with_brute_force"]),
+    ], ["test_linear_reproduction"]),
     ("the 1 / distance factor dropped", "pmvc", [
         ("    return (A / dist)[:, None] * B", "    return A[:, None] * np.where(np.isinf(dist), 0.0, 1.0)[:, None] * B"),
     ], ["test_sample_weight_is_hat_over_distance_times_solid_angle", "test_equals_mvc_on_convex_cages",
@@ -35,7 +35,7 @@ MUTANTS = [
     ], ["test_first_hit_is_the_nearest"]),
     ("the last hit along a ray instead of the first", "pmvc", [
         ("        nearest = s.argmin(axis=1)", "        nearest = np.where(np.isfinite(s), s, -np.inf).argmax(axis=1)"),
-    ], ["test_first_hit_is_the_nearest", "test_agrees_with_brute_force"]),
+    ], ["test_first_hit_is_the_nearest"]),
     ("strict hit test: rays through shared edges slip through", "pmvc", [
         ("hit = (u >= -HIT_EPS) & (v >= -HIT_EPS) & (u + v <= 1.0 + HIT_EPS)", "hit = (u > 0.0) & (v > 0.0) & (u + v < 1.0)"),
     ], ["test_no_cracks_through_edges_and_vertices"]),
