@@ -99,7 +99,14 @@ def make_stub_source(source, module="module"):
             out.append(f"{indent}# YOUR CODE HERE\n")
             out.append(f'{indent}raise NotImplementedError("{what}")\n')
         i = j + 1                                    # module level: dropped
+        while not indent and i < len(lines) and not lines[i].strip() and _ends_blank(out, 2):
+            i += 1                                   # ... with its blank lines beyond two
     return "".join(out)
+
+
+def _ends_blank(lines, count):
+    """Whether the last ``count`` lines are blank."""
+    return len(lines) >= count and all(not line.strip() for line in lines[-count:])
 
 
 def _generated(solutions, exercises):

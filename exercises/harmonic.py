@@ -108,8 +108,6 @@ def node_positions(origin, h, shape, index=None):
     return np.asarray(origin) + h * ijk
 
 
-
-
 # Exercise 2.1 (4 points): the grid's nodes inside, outside and next to the cage
 def classify_nodes(V, F, origin, h, shape):
     """Label every node of the grid INSIDE, BOUNDARY or OUTSIDE the cage.
@@ -306,8 +304,6 @@ def iterative_averaging(A, B, tol=1e-8, max_iterations=100_000, progress=False):
     raise NotImplementedError("Exercise 2.3 (iterative_averaging): the teaching solver, iterative averaging")
 
 
-
-
 # Exercise 2.4 (4 points): the fast solver, one multigrid preconditioner for every column
 def multigrid_solve(A, B, labels, tol=1e-10, max_iterations=200, progress=False):
     """Solve ``A U = B`` for all columns at once, to a relative residual of ``tol``.
@@ -375,8 +371,6 @@ def trilinear_weights(P, origin, h, shape):
     P = as_points(P)
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 2.5 (trilinear_weights): trilinear interpolation weights")
-
-
 
 
 # Exercise 2.6 (4 points): harmonic coordinates of query points

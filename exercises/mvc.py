@@ -262,8 +262,6 @@ def mean_value_coordinates(P, V, F):
     raise NotImplementedError("Exercise 1.4 (mean_value_coordinates): assembling the coordinates of many points")
 
 
-
-
 # Exercise 1.5 (2 points): deforming points with their coordinates
 def deform(W, V_deformed):
     """Move points with the cage: each point goes to the same combination of the
