@@ -10,7 +10,7 @@ import sys
 import nbformat
 import pytest
 
-from cagelab.exercises import ROOT, list_exercises, make_stub_source, sync
+from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises, make_stub_source, sync
 
 CAGELAB = [sys.executable, "-m", "cagelab.cli"]
 
@@ -81,7 +81,7 @@ def test_check_on_the_reference_is_full_marks():
 
 
 def test_grade_a_class(tmp_path):
-    """A folder of two submissions: the reference and the stubs."""
+    """A folder of two submissions: the reference and the stubs, every chapter."""
     cls = tmp_path / "class"
     shutil.copytree(ROOT / "solutions", cls / "alice")
     shutil.copytree(ROOT / "exercises", cls / "bob")
@@ -89,7 +89,8 @@ def test_grade_a_class(tmp_path):
     assert proc.returncode == 0, proc.stderr
     alice = json.loads((tmp_path / "grades" / "alice" / "results.json").read_text())
     bob = json.loads((tmp_path / "grades" / "bob" / "results.json").read_text())
-    total = sum(e.points for e in list_exercises("mvc"))
+    total = sum(e.points for c in CHAPTER_MODULES if (ROOT / "solutions" / f"{c}.py").exists()
+                for e in list_exercises(c))
     assert alice["score"] == alice["max_score"] == total
     assert bob["score"] == 0 and bob["max_score"] == total
     for t in alice["tests"] + bob["tests"]:
@@ -135,7 +136,8 @@ def test_grading_survives_broken_submissions(tmp_path):
     """A submission that does not import, one that kills the test process and one that
     hangs get zero with the reason; the others are still graded."""
     cls = tmp_path / "class"
-    shutil.copytree(ROOT / "solutions", cls / "good")
+    (cls / "good").mkdir(parents=True)                   # chapter 1 only: quick to grade
+    shutil.copy(ROOT / "solutions" / "mvc.py", cls / "good" / "mvc.py")
     (cls / "syntax").mkdir()
     (cls / "syntax" / "mvc.py").write_text("def mean_value_coordinates(P, V, F)\n    return 1\n")
     (cls / "exits").mkdir()
