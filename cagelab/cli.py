@@ -61,12 +61,12 @@ def _grade(args):
         (out / name).mkdir(exist_ok=True)
         try:
             results = run_tests(directory, hidden=not args.no_hidden, timeout=args.timeout)
-            payload = gradescope_results(results) if results else failed_submission("no graded test ran")
+            payload = gradescope_results(results) if results else failed_submission("no graded test ran", directory)
         except (RuntimeError, subprocess.TimeoutExpired) as e:
             # A submission that kills or hangs the test process gets zero, with the reason,
             # and the class's grading goes on.
             reason = f"timed out after {args.timeout:g} s" if isinstance(e, subprocess.TimeoutExpired) else str(e)
-            results, payload = [], failed_submission(reason)
+            results, payload = [], failed_submission(reason, directory)
         (out / name / "results.json").write_text(json.dumps(payload, indent=1))
         graded[name] = score(results)
         print(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> {out / name / 'results.json'}")

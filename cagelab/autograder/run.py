@@ -111,11 +111,13 @@ def gradescope_results(results):
             "visibility": "visible", "stdout_visibility": "hidden", "tests": tests}
 
 
-def failed_submission(reason):
+def failed_submission(reason, impl_dir=None):
     """The Gradescope ``results.json`` of a submission whose tests could not run: zero
-    points out of every exercise's, and the reason."""
-    maximum = sum(e.points for c in CHAPTER_MODULES if (ROOT / "solutions" / f"{c}.py").exists()
-                  for e in list_exercises(c))
+    points out of the points of the chapters it holds (of every chapter when it holds
+    none, or when ``impl_dir`` is not given), and the reason."""
+    chapters = [c for c in CHAPTER_MODULES if (ROOT / "solutions" / f"{c}.py").exists()]
+    held = [c for c in chapters if impl_dir is not None and (Path(impl_dir) / f"{c}.py").exists()]
+    maximum = sum(e.points for c in held or chapters for e in list_exercises(c))
     return {"score": 0.0, "max_score": float(maximum), "visibility": "visible",
             "stdout_visibility": "hidden", "output": f"The autograder could not run: {reason}",
             "tests": []}
