@@ -48,7 +48,7 @@ def inside_points(V, F, n, seed=0, gap=1e-3):
     rng = np.random.default_rng(seed)
     lo, hi = V.min(0), V.max(0)
     out = []
-    while sum(len(o) for o in out) < n:
+    for _ in _attempts(out, n, "inside", gap):
         P = rng.uniform(lo, hi, size=(4 * n, 3))
         keep = (np.abs(winding_number(P, V, F) - 1) < 1e-6) & (distance_to_planes(P, V, F) > gap * np.linalg.norm(hi - lo))
         out.append(P[keep])
@@ -62,11 +62,24 @@ def outside_points(V, F, n, seed=1, gap=1e-3):
     lo, hi = V.min(0), V.max(0)
     size = hi - lo
     out = []
-    while sum(len(o) for o in out) < n:
+    for _ in _attempts(out, n, "outside", gap):
         P = rng.uniform(lo - size, hi + size, size=(4 * n, 3))
         keep = (np.abs(winding_number(P, V, F)) < 1e-6) & (distance_to_planes(P, V, F) > gap * np.linalg.norm(size))
         out.append(P[keep])
     return np.concatenate(out)[:n]
+
+
+def _attempts(found, n, where, gap, limit=200):
+    """Rounds of rejection sampling until ``found`` (a list of arrays) holds n points; a
+    clear error instead of an endless loop when the gap leaves no room."""
+    for _ in range(limit):
+        if sum(len(f) for f in found) >= n:
+            return
+        yield
+    if sum(len(f) for f in found) >= n:
+        return
+    raise RuntimeError(f"found only {sum(len(f) for f in found)} of {n} points {where} the cage "
+                       f"at {gap:g} of its size from every face's plane: choose a smaller gap")
 
 
 def distance_to_planes(P, V, F):
