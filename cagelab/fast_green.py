@@ -41,6 +41,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from cagelab.threads import numba_threads
 from cagelab.validate import CageError, as_cage, as_points, cage_scale
 
 __all__ = ["green_coordinates_fast", "cage_edges", "ON_CAGE_EPS"]
@@ -210,26 +211,15 @@ def green_coordinates_fast(P, V, F, threads=None):
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=True)
-    if threads is None:
-        threads = numba.get_num_threads()
-    threads = int(threads)
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} "
-                         f"(numba.config.NUMBA_NUM_THREADS), got {threads}.")
     edges, tri_edges, tri_sign = cage_edges(F)
     edge_length = np.linalg.norm(V[edges[:, 0]] - V[edges[:, 1]], axis=1)
     N, twice_area, M = _triangle_frames(V, F)
     tol = ON_CAGE_EPS * cage_scale(V)
     phi, psi = np.empty((len(P), len(V))), np.empty((len(P), len(F)))
     touching = np.zeros(len(P), dtype=np.bool_)
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
-        with numba.parallel_chunksize(1):
-            _green_kernel(P, V, F, edges, edge_length, tri_edges, tri_sign, N, twice_area, M, tol,
-                          phi, psi, touching)
-    finally:
-        numba.set_num_threads(previous)
+    with numba_threads(threads), numba.parallel_chunksize(1):
+        _green_kernel(P, V, F, edges, edge_length, tri_edges, tri_sign, N, twice_area, M, tol,
+                      phi, psi, touching)
     if touching.any():
         raise CageError(f"{touching.sum()} query point(s) lie on the cage, where Green "
                         f"coordinates are not defined, first {P[np.argmax(touching)].tolist()}; "

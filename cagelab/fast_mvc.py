@@ -57,10 +57,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import njit, prange
 
+from cagelab.threads import numba_threads
 from cagelab.validate import as_cage, as_points, cage_scale
 
 __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
@@ -479,21 +479,11 @@ def mean_value_coordinates_fast(P, V, F, threads=None):
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
-    if threads is None:
-        threads = numba.get_num_threads()
-    threads = int(threads)
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} "
-                         f"(numba.config.NUMBA_NUM_THREADS), got {threads}.")
     edges, tri_edges, tri_sign = cage_edges(F)
     vertex_tol = ON_VERTEX_EPS * cage_scale(V)
     bary, omega = FAR_RULE
     W = np.empty((len(P), len(V)))
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
+    with numba_threads(threads) as threads:
         _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega,
                     min(threads, len(P)), W)
-    finally:
-        numba.set_num_threads(previous)
     return W

@@ -42,11 +42,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import njit, prange
 
-from cagelab.geometry import winding_number
+from cagelab.geometry import require_inside
+from cagelab.threads import numba_threads
 from cagelab.validate import CageError, as_cage, as_points, signed_volume
 
 __all__ = ["positive_mean_value_coordinates_fast", "cube_map_directions", "RESOLUTION", "HIT_EPS"]
@@ -375,26 +375,12 @@ def positive_mean_value_coordinates_fast(P, V, F, resolution=RESOLUTION, threads
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
     _check_resolution(resolution)
-    w = np.abs(winding_number(P, V, F))
-    bad = ~(w > 0.5)
-    if bad.any():
-        j = int(np.flatnonzero(bad)[0])
-        raise CageError(f"{bad.sum()} of {len(P)} point(s) are not inside the cage, first point {j} "
-                        f"{P[j].tolist()} (winding number {w[j]:.3g}: 1 inside, 0 outside, 0.5 on a "
-                        "face). Positive mean value coordinates are defined inside the cage only.")
-    threads = numba.get_num_threads() if threads is None else int(threads)
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS} "
-                         f"(numba.config.NUMBA_NUM_THREADS), got {threads}.")
+    require_inside(P, V, F, "Positive mean value coordinates")
     D, A = cube_map_directions(resolution)
     orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
     W = np.empty((len(P), len(V)))
     if len(P) == 0:
         return W
-    previous = numba.get_num_threads()
-    numba.set_num_threads(threads)
-    try:
+    with numba_threads(threads) as threads:
         _pmvc_kernel(P, V, F, D, A, int(resolution), orientation, min(threads, len(P)), W)
-    finally:
-        numba.set_num_threads(previous)
     return W

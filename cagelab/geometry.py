@@ -12,7 +12,7 @@ import numpy as np
 
 from cagelab.validate import CageError, as_points, cage_scale
 
-__all__ = ["winding_number", "check_encloses", "self_intersections", "mesh_intersections",
+__all__ = ["winding_number", "require_inside", "check_encloses", "self_intersections", "mesh_intersections",
            "triangles_intersect"]
 
 _CHUNK = 1_000_000          # triangle pairs handled at once
@@ -71,6 +71,24 @@ def winding_number(P, V, F):
         half_angle = np.where(det == 0.0, 0.0, np.arctan2(det, den))   # 0 in the plane
         w[s:s + step] = half_angle.sum(axis=1) / (2.0 * np.pi)
     return w
+
+
+def require_inside(P, V, F, coordinates):
+    """Raise :class:`CageError` unless every point of ``P`` (n, 3) lies strictly inside the
+    closed cage ``(V, F)``, for ``coordinates`` (their name, for the message) defined
+    inside only.
+
+    The test is the generalised winding number (1 inside, 0 outside, 1/2 on a face; -1
+    inside a cage whose faces point inward): a point is inside when its absolute value
+    exceeds 1/2.
+    """
+    w = np.abs(winding_number(P, V, F))
+    bad = ~(w > 0.5)
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise CageError(f"{bad.sum()} of {len(P)} point(s) are not inside the cage, first point {j} "
+                        f"{P[j].tolist()} (winding number {w[j]:.3g}: 1 inside, 0 outside, 0.5 on a "
+                        f"face). {coordinates} are defined inside the cage only.")
 
 
 def check_encloses(P, V, F, tol=1e-6):

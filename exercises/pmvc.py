@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cagelab.geometry import winding_number
+from cagelab.geometry import require_inside
 from cagelab.validate import CageError, as_cage, as_points
 
 #: Default cube-map resolution: 32 x 32 pixels per face, 6144 rays per point.
@@ -202,23 +202,6 @@ def accumulate(tri, C, F, m):
     raise NotImplementedError("Exercise 3.4 (accumulate): adding the samples up per cage vertex")
 
 
-def _check_inside(P, V, F):
-    """Raise :class:`CageError` unless every point of ``P`` (n, 3) lies strictly inside
-    the closed cage ``(V, F)``: PMVC are defined inside only (a ray from outside may miss
-    the cage, and a point on the cage would see its own face at distance zero).
-
-    The test is the generalised winding number (1 inside, 0 outside, 1/2 on a face; -1
-    inside a cage whose faces point inward): a point counts as inside when its absolute
-    value exceeds 1/2."""
-    w = np.abs(winding_number(P, V, F))
-    bad = ~(w > 0.5)
-    if bad.any():
-        j = int(np.flatnonzero(bad)[0])
-        raise CageError(f"{bad.sum()} of {len(P)} point(s) are not inside the cage, first point {j} "
-                        f"{P[j].tolist()} (winding number {w[j]:.3g}: 1 inside, 0 outside, 0.5 on a "
-                        "face). Positive mean value coordinates are defined inside the cage only.")
-
-
 # Exercise 3.5 (8 points): the coordinates of many points
 def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
     """Positive mean value coordinates of points inside a closed triangle cage.
@@ -264,6 +247,8 @@ def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
     _check_resolution(resolution)
-    _check_inside(P, V, F)
+    # PMVC are defined inside only: a ray from outside may miss the cage, and a point on
+    # the cage would see its own face at distance zero.
+    require_inside(P, V, F, "Positive mean value coordinates")
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 3.5 (positive_mean_value_coordinates): the coordinates of many points")

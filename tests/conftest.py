@@ -69,10 +69,11 @@ def outside_points(V, F, n, seed=1, gap=1e-3):
     return np.concatenate(out)[:n]
 
 
-def _attempts(found, n, where, gap, limit=200):
-    """Rounds of rejection sampling until ``found`` (a list of arrays) holds n points; a
-    clear error instead of an endless loop when the gap leaves no room."""
-    for _ in range(limit):
+def _attempts(found, n, where, gap, candidates=200_000):
+    """Rounds of rejection sampling (4 n candidates each) until ``found`` (a list of arrays)
+    holds n points; a clear error instead of an endless loop when the gap leaves no room
+    (after about ``candidates`` candidates, at least 200 rounds)."""
+    for _ in range(max(200, candidates // (4 * n))):
         if sum(len(f) for f in found) >= n:
             return
         yield
@@ -88,14 +89,20 @@ def distance_to_planes(P, V, F):
     return np.abs(np.einsum("ntk,tk->nt", P[:, None, :] - V[F[:, 0]][None], N)).min(axis=1)
 
 
+def load_reference(module):
+    """The reference ``solutions/<module>.py``, loaded from its file (as ``reference_<module>``):
+    for the tests of the course's own code (fast paths, the reference's accuracy), never
+    for grading."""
+    spec = importlib.util.spec_from_file_location(f"reference_{module}", ROOT / "solutions" / f"{module}.py")
+    loaded = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(loaded)
+    return loaded
+
+
 @pytest.fixture(scope="session")
 def ref():
-    """The chapter 1 reference, solutions/mvc.py, loaded from its file: for the tests of
-    the course's own code (the fast path, the reference's accuracy), not for grading."""
-    spec = importlib.util.spec_from_file_location("reference_mvc", ROOT / "solutions" / "mvc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The chapter 1 reference (a test module of another chapter overrides this fixture)."""
+    return load_reference("mvc")
 
 
 #: Bad cages, each an edit of a valid (V, F), with a fragment of the error that names it.

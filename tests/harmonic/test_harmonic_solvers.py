@@ -12,7 +12,7 @@ import scipy.sparse.linalg as spla
 
 from cagelab.autograder.checks import call, check_all, check_close, check_shape
 
-from .helpers import BOUNDARY, TEST_CAGES, grid_nodes, hat_functions, reference_labels
+from .helpers import TEST_CAGES, grid_nodes, hat_functions, reference_labels
 
 ex = pytest.mark.exercise
 _SYSTEMS = {}

@@ -8,28 +8,31 @@ and on hypothesis-generated star-shaped cages. The fast path also skips the tria
 point sees from their back and tests only the pixels inside each triangle's projection:
 these tests are what show that neither loses a hit.
 """
-import importlib.util
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from cagelab import CageError, box_cage, icosphere_cage
-from cagelab import fast_pmvc
-from cagelab.exercises import ROOT
+from cagelab import CageError, box_cage, fast_pmvc, icosphere_cage
 from cagelab.fast_pmvc import positive_mean_value_coordinates_fast
 
-from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, face_normals, inside_points
+from ..conftest import (
+    BAD_CAGES,
+    BAD_POINTS,
+    CAGES,
+    face_normals,
+    inside_points,
+    load_reference,
+)
 
 TOL = 1e-12
 
 
 @pytest.fixture(scope="module")
 def ref():
-    spec = importlib.util.spec_from_file_location("reference_pmvc", ROOT / "solutions" / "pmvc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """solutions/pmvc.py, loaded from its file."""
+    return load_reference("pmvc")
 
 
 def hard_points(V, F):

@@ -1,25 +1,27 @@
 """The chapter 4 reference beyond what students are graded on: its errors on bad input,
 points on the cage, the continuation across a face outside the cage, its accuracy far
 away, and its bounded memory. (Run on solutions/ only.)"""
-import importlib.util
 import tracemalloc
 
 import numpy as np
 import pytest
 
 from cagelab import CageError, box_cage, icosphere_cage, l_cage
-from cagelab.exercises import ROOT
 
-from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, face_normals, inside_points
+from ..conftest import (
+    BAD_CAGES,
+    BAD_POINTS,
+    CAGES,
+    face_normals,
+    inside_points,
+    load_reference,
+)
 
 
 @pytest.fixture(scope="module")
 def ref():
     """solutions/green.py, loaded from its file."""
-    spec = importlib.util.spec_from_file_location("reference_green", ROOT / "solutions" / "green.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_reference("green")
 
 
 @pytest.mark.parametrize("problem", list(BAD_CAGES))

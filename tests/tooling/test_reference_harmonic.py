@@ -1,7 +1,6 @@
 """The chapter 2 reference beyond what students are graded on: its errors on bad input, the
 two solvers against each other and against a direct solve, the given laplace_system, and
 the grid's convention. (Run on solutions/ only.)"""
-import importlib.util
 
 import numpy as np
 import pytest
@@ -9,17 +8,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from cagelab import CageError, box_cage, l_cage
-from cagelab.exercises import ROOT
 
-from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, inside_points
+from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, inside_points, load_reference
 
 
 @pytest.fixture(scope="module")
 def ref():
-    spec = importlib.util.spec_from_file_location("reference_harmonic", ROOT / "solutions" / "harmonic.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """solutions/harmonic.py, loaded from its file."""
+    return load_reference("harmonic")
 
 
 @pytest.mark.parametrize("problem", list(BAD_CAGES))

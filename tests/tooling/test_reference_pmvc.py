@@ -1,24 +1,19 @@
 """The chapter 3 reference beyond what students are graded on: its errors on bad input
 (points outside or on the cage, bad cages, bad resolutions), its independence of the
 cage's orientation and its similarity invariance. (Run on solutions/ only.)"""
-import importlib.util
 
 import numpy as np
 import pytest
 
 from cagelab import CageError, box_cage, l_cage
-from cagelab.exercises import ROOT
 
-from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, inside_points
+from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, inside_points, load_reference
 
 
 @pytest.fixture(scope="module")
 def ref():
     """solutions/pmvc.py, loaded from its file."""
-    spec = importlib.util.spec_from_file_location("reference_pmvc", ROOT / "solutions" / "pmvc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_reference("pmvc")
 
 
 @pytest.mark.parametrize("problem", list(BAD_CAGES))
