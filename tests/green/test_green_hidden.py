@@ -22,7 +22,10 @@ def test_random_convex_cages(impl, seed, n, scale):
     except CageError:
         assume(False)
     V = V * scale
-    P = inside_points(V, F, 40, seed)
+    try:
+        P = inside_points(V, F, 40, seed)
+    except RuntimeError:        # a hull too thin for points 1e-3 of its size from every plane
+        assume(False)
     phi, psi = call(impl.green.green_coordinates, P, V, F)
     size = np.linalg.norm(V.max(0) - V.min(0))
     check_close(f"partition of unity (random cage, seed {seed}, {n} points, scale {scale:g})", phi.sum(1), 1.0,

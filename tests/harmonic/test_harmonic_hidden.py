@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from cagelab.autograder.checks import call, check_all, check_close
 
@@ -42,7 +42,10 @@ def test_random_cages_properties(impl, seed, n, resolution):
     """Random convex cages: values in [0, 1] (1e-9), partition of unity (1e-8) and linear
     reproduction within sqrt(3) h per coordinate."""
     V, F = convex_hull_cage(seed, n, stretch=True)
-    P = inside_points(V, F, 60, seed)
+    try:
+        P = inside_points(V, F, 60, seed)
+    except RuntimeError:        # a hull too thin for points 1e-3 of its size from every plane
+        assume(False)
     W = call(impl.harmonic.harmonic_coordinates, P, V, F, resolution=resolution)
     _, h, _, _ = grid_nodes(impl, V, resolution)
     where = f"(random cage, seed {seed}, {n} points, resolution {resolution})"
