@@ -41,10 +41,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from cagelab.fast_mvc import cage_edges
 from cagelab.threads import numba_threads
 from cagelab.validate import CageError, as_cage, as_points, cage_scale
 
-__all__ = ["green_coordinates_fast", "cage_edges", "ON_CAGE_EPS"]
+__all__ = ["green_coordinates_fast", "ON_CAGE_EPS"]
 
 #: The reference's tolerance for points on the cage (relative to the bounding-box diagonal);
 #: ``tests/tooling/test_fast_green.py`` checks that it is the same as in solutions/green.py.
@@ -60,29 +61,6 @@ _INV_4PI = 1.0 / (4.0 * math.pi)
 #: block), so that a thread slowed down by another process on a shared machine does not
 #: hold the others up at the end, as a fixed half of the points each would.
 BLOCK = 32
-
-
-def cage_edges(F):
-    """Undirected edges of the triangles F (t, 3) and, per triangle corner, the edge
-    opposite it.
-
-    Returns
-    -------
-    edges : (e, 2) int64
-        Each edge once, as (smaller index, larger index).
-    tri_edges : (t, 3) int64
-        ``edges[tri_edges[j, k]]`` joins corners ``k - 1`` and ``k + 1`` of triangle ``j``.
-    tri_sign : (t, 3) float64
-        +1 where corner ``k - 1`` is the edge's first end, else -1: the reference's
-        ``J_k = e_{k-1} x e_{k+1}`` is ``tri_sign`` times the edge's ``e_a x e_b``.
-    """
-    F = np.asarray(F, dtype=np.int64)
-    first, second = F[:, [2, 0, 1]], F[:, [1, 2, 0]]          # corners k - 1 and k + 1
-    ends = np.stack([np.minimum(first, second), np.maximum(first, second)], axis=-1)
-    edges, inverse = np.unique(ends.reshape(-1, 2), axis=0, return_inverse=True)
-    tri_sign = np.where(first < second, 1.0, -1.0)
-    return (np.ascontiguousarray(edges), inverse.reshape(len(F), 3).astype(np.int64),
-            np.ascontiguousarray(tri_sign))
 
 
 def _triangle_frames(V, F):
@@ -211,7 +189,11 @@ def green_coordinates_fast(P, V, F, threads=None):
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=True)
-    edges, tri_edges, tri_sign = cage_edges(F)
+    # Chapter 1's edge table; its sign is for u_{k+1} x u_{k-1}, the reverse of the
+    # reference's J_k = e_{k-1} x e_{k+1}, so tri_sign is +1 where corner k - 1 is the
+    # edge's first end.
+    edges, tri_edges, mvc_sign = cage_edges(F)
+    tri_sign = -mvc_sign
     edge_length = np.linalg.norm(V[edges[:, 0]] - V[edges[:, 1]], axis=1)
     N, twice_area, M = _triangle_frames(V, F)
     tol = ON_CAGE_EPS * cage_scale(V)

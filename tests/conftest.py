@@ -15,6 +15,7 @@ from cagelab import shapes
 from cagelab.exercises import ROOT
 from cagelab.geometry import winding_number
 from cagelab.meshes import load_cage
+from cagelab.validate import CageError
 
 
 def course_cages():
@@ -120,6 +121,13 @@ BAD_CAGES = {
     "unused vertex": (lambda V, F: (np.vstack([V, [9.0, 9, 9]]), F), "belongs to no triangle"),
     "too small": (lambda V, F: (V[:3], F[:1]), "at least 4"),
 }
+
+def cage_error_of(function, *args):
+    """The message of the CageError that ``function(*args)`` must raise."""
+    with pytest.raises(CageError) as info:
+        function(*args)
+    return str(info.value)
+
 
 #: Bad query points, with a fragment of the error that names the problem.
 BAD_POINTS = {

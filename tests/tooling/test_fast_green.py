@@ -12,10 +12,16 @@ from cagelab import CageError, as_cage, box_cage, icosphere_cage, l_cage
 from cagelab import fast_green
 from cagelab.fast_green import green_coordinates_fast
 
-from ..conftest import BAD_CAGES, BAD_POINTS, CAGES, convex_hull_cage, face_normals
-from .test_reference_green import ref  # noqa: F401  (the fixture: solutions/green.py)
+from ..conftest import (BAD_CAGES, BAD_POINTS, CAGES, cage_error_of, convex_hull_cage, face_normals,
+                        load_reference)
 
 TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def ref():
+    """solutions/green.py, loaded from its file."""
+    return load_reference("green")
 
 
 def size(V):
@@ -95,32 +101,26 @@ def test_random_convex_cages(ref, seed, n, points):
     assert_equal_to_reference(ref, P, V, F, TOL)
 
 
-def error_of(function, *args):
-    with pytest.raises(CageError) as info:
-        function(*args)
-    return str(info.value)
-
-
 @pytest.mark.parametrize("problem", list(BAD_CAGES))
 def test_same_error_for_a_bad_cage(ref, problem):
     V, F = BAD_CAGES[problem][0](*box_cage())
     P = np.zeros((2, 3))
-    assert error_of(green_coordinates_fast, P, V, F) == error_of(ref.green_coordinates, P, V, F)
+    assert cage_error_of(green_coordinates_fast, P, V, F) == cage_error_of(ref.green_coordinates, P, V, F)
 
 
 @pytest.mark.parametrize("problem", list(BAD_POINTS))
 def test_same_error_for_bad_points(ref, problem):
     P = BAD_POINTS[problem][0]
-    assert error_of(green_coordinates_fast, P, *box_cage()) == error_of(ref.green_coordinates, P, *box_cage())
+    assert cage_error_of(green_coordinates_fast, P, *box_cage()) == cage_error_of(ref.green_coordinates, P, *box_cage())
 
 
 def test_same_error_inward_and_on_the_cage(ref):
     V, F = l_cage()
     P = np.array([[0.5, 0.5, 0.5]])
-    assert error_of(green_coordinates_fast, P, V, F[:, ::-1]) == error_of(ref.green_coordinates, P, V, F[:, ::-1])
+    assert cage_error_of(green_coordinates_fast, P, V, F[:, ::-1]) == cage_error_of(ref.green_coordinates, P, V, F[:, ::-1])
     for on in (V[:2], V[F[:1, :2]].mean(1), V[F[:1]].mean(1)):
         Q = np.vstack([P, on])
-        assert error_of(green_coordinates_fast, Q, V, F) == error_of(ref.green_coordinates, Q, V, F)
+        assert cage_error_of(green_coordinates_fast, Q, V, F) == cage_error_of(ref.green_coordinates, Q, V, F)
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has a single thread")

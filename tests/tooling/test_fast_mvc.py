@@ -20,7 +20,7 @@ from cagelab import CageError, as_cage, box_cage, grid_box_cage, icosphere_cage,
 from cagelab import fast_mvc
 from cagelab.fast_mvc import mean_value_coordinates_fast
 
-from ..conftest import BAD_CAGES, BAD_POINTS, convex_hull_cage
+from ..conftest import BAD_CAGES, BAD_POINTS, cage_error_of, convex_hull_cage
 
 TOL = 1e-12
 
@@ -184,24 +184,18 @@ def test_random_convex_cages(ref, seed, n, points):
 
 # --- errors, threads, shapes -------------------------------------------------------------------
 
-def error_of(function, *args):
-    with pytest.raises(CageError) as info:
-        function(*args)
-    return str(info.value)
-
-
 @pytest.mark.parametrize("problem", list(BAD_CAGES))
 def test_same_error_for_a_bad_cage(ref, problem):
     V, F = BAD_CAGES[problem][0](*box_cage())
     P = np.zeros((2, 3))
-    assert error_of(mean_value_coordinates_fast, P, V, F) == error_of(ref.mean_value_coordinates, P, V, F)
+    assert cage_error_of(mean_value_coordinates_fast, P, V, F) == cage_error_of(ref.mean_value_coordinates, P, V, F)
 
 
 @pytest.mark.parametrize("problem", list(BAD_POINTS))
 def test_same_error_for_bad_points(ref, problem):
     V, F = box_cage()
     P = BAD_POINTS[problem][0]
-    assert error_of(mean_value_coordinates_fast, P, V, F) == error_of(ref.mean_value_coordinates, P, V, F)
+    assert cage_error_of(mean_value_coordinates_fast, P, V, F) == cage_error_of(ref.mean_value_coordinates, P, V, F)
 
 
 def test_inward_faces_give_the_same_coordinates():
