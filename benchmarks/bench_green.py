@@ -8,7 +8,7 @@ one cage triangle),
 (a) the lecture's C++ listing ported to Python (``benchmarks/green_listing.py``), on a
     subset of the points (it is slow), scaled to pairs per second,
 (b) the numpy reference ``solutions/green.py``, on a subset of the points,
-(c) the numba fast path ``cagelab.fast_green`` with 1 and with 2 threads, on all points,
+(c) the numba fast path ``cagelab.fast.green`` with 1 and with 2 threads, on all points,
 
 for 20,000 points inside the 1,280-triangle icosphere cage and for the ant's vertices
 inside the ant's cage. The goal is 13 M pairs/s on 2 threads (a compiled single-threaded
@@ -45,7 +45,7 @@ sys.path.insert(0, str(HERE))
 import numba                                                      # noqa: E402
 
 from cagelab import icosphere_cage, icosphere_inradius, load_cage, load_mesh   # noqa: E402
-from cagelab.fast_green import green_coordinates_fast            # noqa: E402
+from cagelab.fast.green import green_coordinates_fast            # noqa: E402
 from green_listing import listing_green                           # noqa: E402
 from bench_mvc import ball_points, cpu_model, load_average, timed  # noqa: E402  (chapter 1's helpers)
 

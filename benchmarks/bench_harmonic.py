@@ -40,7 +40,7 @@ from bench_mvc import cpu_model, load_average             # noqa: E402
 CHILD = r"""
 import json, sys, time, importlib.util
 import numpy as np
-from cagelab.meshes import load_cage, load_mesh
+from cagelab.geometry.meshes import load_cage, load_mesh
 
 def vm(key):
     for line in open("/proc/self/status"):

@@ -7,10 +7,10 @@ Compares, in point-triangle pairs per second,
 (a) the lecture's C++ listing ported to Python (``benchmarks/lecture_listing.py``), on a
     subset of the points (it is slow) and scaled to pairs per second,
 (b) the numpy reference ``solutions/mvc.py``,
-(c) the numba fast path ``cagelab.fast_mvc`` with 1 and with 2 threads,
+(c) the numba fast path ``cagelab.fast.mvc`` with 1 and with 2 threads,
 
 for 20,000 points inside a 1,280-triangle icosphere cage and for the ant's vertices inside
-the ant's cage (when ``cagelab.meshes`` provides them). It also reports the numba compile
+the ant's cage (when ``cagelab.geometry.meshes`` provides them). It also reports the numba compile
 time (a fresh cache) and the time to load the compiled code from the cache, and the peak
 resident memory of a run of 100,000 points against a 972-triangle cage for the reference
 and for the fast path, each in a child process of its own.
@@ -24,7 +24,7 @@ from __future__ import annotations
 import os
 
 # Neither implementation calls BLAS in the measured work, but numpy's Gauss-Legendre nodes
-# (computed when solutions/mvc.py and cagelab.fast_mvc are imported) wake OpenBLAS's
+# (computed when solutions/mvc.py and cagelab.fast.mvc are imported) wake OpenBLAS's
 # thread pool, whose idle threads spin for a while and compete with numba's threads.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
@@ -48,7 +48,7 @@ sys.path.insert(0, str(HERE))
 import numba                                                  # noqa: E402
 
 from cagelab import icosphere_cage, icosphere_inradius   # noqa: E402
-from cagelab.fast_mvc import mean_value_coordinates_fast    # noqa: E402
+from cagelab.fast.mvc import mean_value_coordinates_fast    # noqa: E402
 from lecture_listing import listing_mvc                       # noqa: E402
 
 
@@ -133,7 +133,7 @@ import time
 start = time.perf_counter()
 import numpy as np
 from cagelab import box_cage
-from cagelab.fast_mvc import mean_value_coordinates_fast
+from cagelab.fast.mvc import mean_value_coordinates_fast
 imported = time.perf_counter()
 V, F = box_cage()
 mean_value_coordinates_fast(np.zeros((4, 3)), V, F, threads=1)
@@ -158,7 +158,7 @@ which, n = sys.argv[1], int(sys.argv[2])
 V, F = grid_box_cage((0, 0, 0), (1, 1, 1), (9, 9, 9))
 P = np.random.default_rng(3).uniform(0.05, 0.95, size=(n, 3))
 if which == "fast":
-    from cagelab.fast_mvc import mean_value_coordinates_fast as mvc
+    from cagelab.fast.mvc import mean_value_coordinates_fast as mvc
     mvc(P[:2], V, F)                                      # load the compiled code first
 else:
     spec = importlib.util.spec_from_file_location("reference_mvc", sys.argv[3])
@@ -218,7 +218,7 @@ def main(argv=None):
     print()
     print(f"numba compile time (empty cache, child process): {cold[1]:.2f} s; "
           f"loading it from the cache instead: {warm[1]:.2f} s "
-          f"(import of cagelab.fast_mvc: {cold[0]:.2f} s)")
+          f"(import of cagelab.fast.mvc: {cold[0]:.2f} s)")
     print()
 
     cases = []
@@ -227,12 +227,12 @@ def main(argv=None):
     cases.append((f"icosphere {len(F)} tri, inside", P, V, F, n_ico_listing))
     ant_note = None
     try:
-        from cagelab.meshes import load_cage, load_mesh
+        from cagelab.geometry.meshes import load_cage, load_mesh
         Va, _ = load_mesh("ant")
         Vc, Fc = load_cage("ant")
         cases.append((f"ant cage {len(Fc)} tri, ant verts", Va, Vc, Fc, n_ant_listing))
     except ImportError as error:
-        ant_note = f"ant: skipped (cagelab.meshes not available: {error})"
+        ant_note = f"ant: skipped (cagelab.geometry.meshes not available: {error})"
     except Exception as error:                     # the mesh library is still being written
         ant_note = f"ant: skipped ({type(error).__name__}: {error})"
 

@@ -6,9 +6,9 @@ Input: 30,000 points inside the ant's cage (``load_cage("ant")``, 102 vertices, 
 triangles): the ant's 486 vertices and interior points drawn uniformly in the cage's
 bounding box and kept when their winding number is 1. It prints
 
-(a) the time of the compiled fast path ``cagelab.fast_pmvc`` at the default resolution
+(a) the time of the compiled fast path ``cagelab.fast.pmvc`` at the default resolution
     (32: 6144 rays per point) with 1 and 2 threads (best of a few calls),
-(b) the time of the compiled MVC ``cagelab.fast_mvc`` on the same points and the PMVC/MVC
+(b) the time of the compiled MVC ``cagelab.fast.mvc`` on the same points and the PMVC/MVC
     time ratio (the paper's GPU approach gave 18.5 s / 13.5 s = 1.37),
 (c) the error of the default resolution against a much finer one (128: 98,304 rays per
     point) on a subset of the points: largest, 99th percentile and median over the points
@@ -44,10 +44,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 import numba                                                   # noqa: E402
 
-from cagelab.fast_mvc import mean_value_coordinates_fast       # noqa: E402
-from cagelab.fast_pmvc import RESOLUTION, positive_mean_value_coordinates_fast   # noqa: E402
-from cagelab.geometry import winding_number                    # noqa: E402
-from cagelab.meshes import load_cage, load_mesh                # noqa: E402
+from cagelab.fast.mvc import mean_value_coordinates_fast       # noqa: E402
+from cagelab.fast.pmvc import RESOLUTION, positive_mean_value_coordinates_fast   # noqa: E402
+from cagelab.geometry.inside import winding_number                    # noqa: E402
+from cagelab.geometry.meshes import load_cage, load_mesh                # noqa: E402
 
 
 def load_reference():

@@ -1,10 +1,10 @@
 """cagelab: the library of the cage-deformation course (meshes and cages, checks,
 plotting and the course tooling)."""
-from cagelab.validate import CageError, as_cage, as_points, cage_scale, signed_volume
-from cagelab.shapes import (box_cage, grid_box_cage, icosphere_cage, icosphere_inradius, l_cage,
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
+from cagelab.geometry.shapes import (box_cage, grid_box_cage, icosphere_cage, icosphere_inradius, l_cage,
                             notched_box_cage, tetrahedron_cage)
-from cagelab.geometry import check_encloses, mesh_intersections, self_intersections, winding_number
-from cagelab.meshes import (MeshError, list_cages, list_meshes, load_cage, load_mesh, read_mesh,
+from cagelab.geometry.inside import check_encloses, mesh_intersections, self_intersections, winding_number
+from cagelab.geometry.meshes import (MeshError, list_cages, list_meshes, load_cage, load_mesh, read_mesh,
                             write_mesh)
 
 __all__ = ["CageError", "as_cage", "as_points", "cage_scale", "signed_volume",

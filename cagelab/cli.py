@@ -14,11 +14,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from cagelab.exercises import ROOT
+from cagelab.grading.exercises import ROOT
 
 
 def _sync(args):
-    from cagelab.exercises import out_of_date, sync
+    from cagelab.grading.exercises import out_of_date, sync
     if not (ROOT / "solutions").is_dir():
         print("no solutions/ here (a student's copy): exercises/ is yours to edit")
         return 0
@@ -39,7 +39,7 @@ def _sync(args):
 
 
 def _check(args):
-    from cagelab.autograder.run import format_table, run_tests, score
+    from cagelab.grading.run import format_table, run_tests, score
     directory = Path(args.directory or ROOT / "exercises")
     chapters = [args.chapter] if args.chapter else None
     results = run_tests(directory, chapters=chapters, hidden=False)
@@ -52,7 +52,7 @@ def _check(args):
 
 
 def _grade(args):
-    from cagelab.autograder.run import (failed_submission, find_submissions, gradescope_results,
+    from cagelab.grading.run import (failed_submission, find_submissions, gradescope_results,
                                         run_tests, score, write_gradebook)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -76,14 +76,14 @@ def _grade(args):
 
 
 def _release(args):
-    from cagelab.release import release
+    from cagelab.grading.release import release
     files = release(args.out)
     print(f"student version written to {args.out} ({len(files)} files; no solutions/, no hidden tests)")
     return 0
 
 
 def _slides(args):
-    from cagelab.slides import build_all
+    from cagelab.book.slides import build_all
     written = build_all(ROOT / "lectures", Path(args.out))
     for p in written:
         print(f"wrote {p}")

@@ -27,15 +27,15 @@ Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles (either ori
 
 Library calls you may not use in these exercises: ready-made ray casters or
 intersectors (``trimesh.ray``, ``pyvista``'s ``ray_trace``, ``igl``'s ray functions, embree),
-any ready-made mean value coordinates, and ``cagelab.fast_pmvc`` (the course's compiled
+any ready-made mean value coordinates, and ``cagelab.fast.pmvc`` (the course's compiled
 version of this module).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from cagelab.geometry import require_inside
-from cagelab.validate import CageError, as_cage, as_points
+from cagelab.geometry.inside import require_inside
+from cagelab.geometry.validate import CageError, as_cage, as_points
 
 #: Default cube-map resolution: 32 x 32 pixels per face, 6144 rays per point.
 RESOLUTION = 32

@@ -32,14 +32,14 @@ last-but-one axis: ``E[..., k, :] = v_k - eta``. Corner indices are cyclic: ``k 
 ``k + 1`` and ``k - 1``.
 
 Library calls you may not use in these exercises: any ready-made Green coordinates
-implementation, and ``cagelab.fast_green`` (the course's compiled version of this file).
+implementation, and ``cagelab.fast.green`` (the course's compiled version of this file).
 """
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
 
-from cagelab.validate import as_cage, as_points, cage_scale, CageError
+from cagelab.geometry.validate import as_cage, as_points, cage_scale, CageError
 
 # Cyclic neighbours of corner k: NEXT[k] = k + 1, PREV[k] = k - 1 (mod 3).
 NEXT = np.array([1, 2, 0])

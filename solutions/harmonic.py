@@ -39,8 +39,8 @@ import scipy.ndimage as ndi
 import scipy.sparse as sp
 from tqdm.auto import tqdm
 
-from cagelab.geometry import winding_number
-from cagelab.validate import CageError, as_cage, as_points, cage_scale
+from cagelab.geometry.inside import winding_number
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale
 
 #: Node labels of :func:`classify_nodes`.
 OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2

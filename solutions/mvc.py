@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from cagelab.validate import as_cage, as_points, cage_scale, CageError
+from cagelab.geometry.validate import as_cage, as_points, cage_scale, CageError
 
 # Cyclic neighbours of corner i: NEXT[i] = i + 1, PREV[i] = i - 1 (mod 3).
 NEXT = np.array([1, 2, 0])

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from cagelab import shapes
-from cagelab.exercises import ROOT
-from cagelab.geometry import winding_number
-from cagelab.meshes import load_cage
-from cagelab.validate import CageError
+from cagelab.geometry import shapes
+from cagelab.grading.exercises import ROOT
+from cagelab.geometry.inside import winding_number
+from cagelab.geometry.meshes import load_cage
+from cagelab.geometry.validate import CageError
 
 
 def course_cages():

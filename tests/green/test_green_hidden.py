@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from cagelab.autograder.checks import call, check_all, check_close
-from cagelab.validate import CageError, as_cage
+from cagelab.grading.checks import call, check_all, check_close
+from cagelab.geometry.validate import CageError, as_cage
 
 from ..conftest import convex_hull_cage, face_normals, inside_points
 

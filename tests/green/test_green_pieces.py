@@ -8,7 +8,7 @@ form in 40-digit arithmetic, and an SVD.
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import call, check_all, check_close, check_shape
+from cagelab.grading.checks import call, check_all, check_close, check_shape
 
 from ..conftest import CAGES, inside_points, outside_points
 from .exact import triangle_terms_exact

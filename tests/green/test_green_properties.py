@@ -7,8 +7,8 @@ relative to the cage's size for positions.
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close, check_shape
-from cagelab.validate import CageError
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
+from cagelab.geometry.validate import CageError
 
 from ..conftest import CAGES, face_normals, inside_points, outside_points
 from .exact import green_exact
@@ -149,7 +149,7 @@ def in_plane_outside_points(V, F):
     A[:, 0] -= 2.0
     A /= A.sum(axis=1, keepdims=True)
     P = np.einsum("tk,tkx->tx", A, V[F])
-    from cagelab.geometry import winding_number
+    from cagelab.geometry.inside import winding_number
     return P[np.abs(winding_number(P, V, F)) < 1e-9]
 
 
@@ -163,7 +163,7 @@ def test_hard_points(impl):
     within 1e-12 + 1e-16 / distance (the point itself is known to 1e-16 of the size, and
     one face's coordinates turn by O(1) within the distance: that is their condition)."""
     def test(name, V, F):
-        from cagelab.geometry import winding_number
+        from cagelab.geometry.inside import winding_number
         for kind, P in hard_points(V, F).items():
             P = P[np.abs(winding_number(P, V, F) - 1) < 1e-6]         # (saddle vertices: stay inside)
             phi, psi = gc(impl, P, V, F)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import igl
 import numpy as np
 
-from cagelab.autograder.checks import PropertyFailure, call, check_shape
-from cagelab.geometry import winding_number
+from cagelab.grading.checks import PropertyFailure, call, check_shape
+from cagelab.geometry.inside import winding_number
 
 from ..conftest import CAGES
 

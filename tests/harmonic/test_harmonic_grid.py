@@ -6,7 +6,7 @@ grid the slow way (winding number and libigl's distance at every node).
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close, check_shape
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
 
 from ..conftest import inside_points, outside_points
 from .helpers import (BOUNDARY, INSIDE, OUTSIDE, SQRT3, distances, each_cage, grid_nodes,

@@ -6,7 +6,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from cagelab.autograder.checks import call, check_all, check_close
+from cagelab.grading.checks import call, check_all, check_close
 
 from ..conftest import convex_hull_cage, inside_points
 from .helpers import SQRT3, grid_nodes, hat_functions, reference_labels

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from cagelab import CageError
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close
-from cagelab.fast_mvc import mean_value_coordinates_fast
-from cagelab.geometry import winding_number
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close
+from cagelab.fast.mvc import mean_value_coordinates_fast
+from cagelab.geometry.inside import winding_number
 
 from ..conftest import inside_points, outside_points
 from .helpers import (SQRT3, TEST_CAGES, distances, each_cage, grid_nodes, hat_functions, hc,

@@ -10,7 +10,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from cagelab.autograder.checks import call, check_all, check_close, check_shape
+from cagelab.grading.checks import call, check_all, check_close, check_shape
 
 from .helpers import TEST_CAGES, grid_nodes, hat_functions, reference_labels
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from cagelab.autograder.checks import call, check_close
+from cagelab.grading.checks import call, check_close
 
 from ..conftest import convex_hull_cage, inside_points, outside_points
 

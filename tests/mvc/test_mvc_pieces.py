@@ -5,7 +5,7 @@ Each test states the property it checks and its tolerance; the reference passes 
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import call, check_close, check_shape
+from cagelab.grading.checks import call, check_close, check_shape
 
 from .quadrature import triangle_weight_integrals
 

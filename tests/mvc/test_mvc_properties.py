@@ -7,7 +7,7 @@ size where lengths are compared).
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close, check_shape
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
 
 from ..conftest import CAGES, face_normals, inside_points, outside_points
 from .quadrature import mvc_by_quadrature

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from cagelab import icosphere_cage
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close
-from cagelab.fast_mvc import mean_value_coordinates_fast
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close
+from cagelab.fast.mvc import mean_value_coordinates_fast
 
 from ..conftest import CAGES, convex_hull_cage, inside_points
 from . import brute_force_hidden as brute_force

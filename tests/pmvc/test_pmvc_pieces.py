@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import call, check_all, check_close, check_shape
-from cagelab.geometry import winding_number
+from cagelab.grading.checks import call, check_all, check_close, check_shape
+from cagelab.geometry.inside import winding_number
 
 from ..conftest import CAGES, face_normals, inside_points
 from . import helpers

@@ -7,16 +7,16 @@ solid angle, so sum_k A_k omega_k = 0 and the discrete sum reproduces linear fun
 rounding at every resolution (1e-12); partition of unity and non-negativity hold by
 construction. Closeness to the integral (MVC itself on convex cages) is an approximation
 whose error falls with the resolution: about 0.13 / r^2 on the course's convex cages.
-MVC come from the course's compiled chapter 1 (cagelab.fast_mvc), the fine reference of
-the convergence test from the course's compiled chapter 3 (cagelab.fast_pmvc). The
+MVC come from the course's compiled chapter 1 (cagelab.fast.mvc), the fine reference of
+the convergence test from the course's compiled chapter 3 (cagelab.fast.pmvc). The
 comparison with an independent brute force at the same resolution is a hidden test.
 """
 import numpy as np
 import pytest
 
-from cagelab.autograder.checks import PropertyFailure, call, check_all, check_close, check_shape
-from cagelab.fast_mvc import mean_value_coordinates_fast
-from cagelab.fast_pmvc import positive_mean_value_coordinates_fast
+from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
+from cagelab.fast.mvc import mean_value_coordinates_fast
+from cagelab.fast.pmvc import positive_mean_value_coordinates_fast
 
 from ..conftest import CAGES, convex_hull_cage, face_normals, inside_points
 

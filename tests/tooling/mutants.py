@@ -11,7 +11,7 @@ solution block. Chapter 1's mutants are here; each later chapter keeps its own l
 import importlib
 from pathlib import Path
 
-from cagelab.exercises import CHAPTER_MODULES
+from cagelab.grading.exercises import CHAPTER_MODULES
 
 TEXTBOOK_TRIANGLE_WEIGHTS = '''    h = 0.5 * theta.sum(axis=-1, keepdims=True)
     sin_t = np.sin(theta)

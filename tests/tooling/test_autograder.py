@@ -7,8 +7,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from cagelab.autograder.run import run_tests, score
-from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises, out_of_date
+from cagelab.grading.run import run_tests, score
+from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises, out_of_date
 
 from .mutants import MUTANTS, apply_edits
 

@@ -10,7 +10,7 @@ import sys
 import nbformat
 import pytest
 
-from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises, make_stub_source, sync
+from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises, make_stub_source, sync
 
 CAGELAB = [sys.executable, "-m", "cagelab.cli"]
 

@@ -1,4 +1,4 @@
-"""The compiled Green coordinates (cagelab.fast_green) equal the readable reference
+"""The compiled Green coordinates (cagelab.fast.green) equal the readable reference
 (solutions/green.py): 1e-12 at random points inside and outside every course cage, near
 faces and vertices; near edges within 1e-12 + 1e-16 size / distance, the condition of the
 coordinates there (both are that close to the 40-digit values, see tests/green/); the same
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from cagelab import CageError, as_cage, box_cage, icosphere_cage, l_cage
-from cagelab import fast_green
-from cagelab.fast_green import green_coordinates_fast
+from cagelab.fast import green as fast_green
+from cagelab.fast.green import green_coordinates_fast
 
 from ..conftest import (BAD_CAGES, BAD_POINTS, CAGES, cage_error_of, convex_hull_cage, face_normals,
                         load_reference)

@@ -1,4 +1,4 @@
-"""The numba fast path ``cagelab.fast_mvc`` against the reference ``solutions/mvc.py``.
+"""The numba fast path ``cagelab.fast.mvc`` against the reference ``solutions/mvc.py``.
 
 The fast path computes the reference's formulas in the reference's order (the C library's
 asin and its own quadrature sums differ in the last bit), so the two agree to 1e-12
@@ -17,8 +17,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from cagelab import CageError, as_cage, box_cage, grid_box_cage, icosphere_cage, l_cage, notched_box_cage
-from cagelab import fast_mvc
-from cagelab.fast_mvc import mean_value_coordinates_fast
+from cagelab.fast import mvc as fast_mvc
+from cagelab.fast.mvc import mean_value_coordinates_fast
 
 from ..conftest import BAD_CAGES, BAD_POINTS, cage_error_of, convex_hull_cage
 

@@ -1,4 +1,4 @@
-"""The numba fast path ``cagelab.fast_pmvc`` against the reference ``solutions/pmvc.py``.
+"""The numba fast path ``cagelab.fast.pmvc`` against the reference ``solutions/pmvc.py``.
 
 Same rays (bit for bit), same hit test and tolerance, same order of the sums: the two
 agree to 1e-12 (max abs difference of the weights) on every course cage, at resolutions
@@ -14,8 +14,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cagelab import CageError, box_cage, fast_pmvc, icosphere_cage
-from cagelab.fast_pmvc import positive_mean_value_coordinates_fast
+from cagelab import CageError, box_cage, icosphere_cage
+from cagelab.fast import pmvc as fast_pmvc
+from cagelab.fast.pmvc import positive_mean_value_coordinates_fast
 
 from ..conftest import (
     BAD_CAGES,

@@ -6,8 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from cagelab import geometry, meshes, shapes
-from cagelab.validate import CageError, as_cage
+from cagelab.geometry import inside as geometry, meshes, shapes
+from cagelab.geometry.validate import CageError, as_cage
 
 MESH_NAMES = sorted(meshes.list_meshes())
 CAGE_NAMES = sorted(meshes.list_cages())
@@ -64,7 +64,7 @@ def test_cage_encloses_its_mesh_without_crossing(name):
 
 
 def test_ant_cage_is_small_and_in_one_piece():
-    from cagelab.autocage import largest_component
+    from cagelab.geometry.autocage import largest_component
 
     Vc, Fc = meshes.load_cage("ant")
     assert 100 <= len(Fc) <= 300
@@ -79,18 +79,18 @@ def test_ant_cage_loads_without_libigl(monkeypatch):
 
 def test_automatic_cage_reproduces_the_shipped_ant_cage():
     pytest.importorskip("igl")
-    from cagelab.autocage import automatic_cage
+    from cagelab.geometry.autocage import automatic_cage
 
     V, F = meshes.load_mesh("ant")
     Vc, Fc, offset = automatic_cage(V, F, target_faces=200)
     V0, F0 = meshes.load_cage("ant")
     assert np.array_equal(Fc, F0) and np.allclose(Vc, V0, atol=1e-9), (
-        "cagelab/data/ant_cage.obj is stale: regenerate it with `python -m cagelab.autocage`")
+        "cagelab/data/ant_cage.obj is stale: regenerate it with `python -m cagelab.geometry.autocage`")
 
 
 def test_automatic_cage_reports_why_it_failed():
     pytest.importorskip("igl")
-    from cagelab.autocage import automatic_cage
+    from cagelab.geometry.autocage import automatic_cage
 
     V, F = meshes.load_mesh("ant")
     with pytest.raises(CageError, match="not inside"):
@@ -256,7 +256,7 @@ def assert_picture(path):
 
 
 def test_plotting_makes_pictures_off_screen(offscreen, tmp_path):
-    from cagelab import plotting
+    from cagelab.book import plotting
 
     V, F = meshes.load_mesh("ant")
     Vc, Fc = meshes.load_cage("ant")
@@ -274,7 +274,7 @@ def test_plotting_makes_pictures_off_screen(offscreen, tmp_path):
 
 
 def test_plot_weights_refuses_wrong_lengths(offscreen):
-    from cagelab import plotting
+    from cagelab.book import plotting
 
     V, F = shapes.box_cage()
     with pytest.raises(ValueError, match="one entry per mesh vertex"):
@@ -282,7 +282,7 @@ def test_plot_weights_refuses_wrong_lengths(offscreen):
 
 
 def test_to_polydata_keeps_the_mesh():
-    from cagelab.plotting import to_polydata
+    from cagelab.book.plotting import to_polydata
 
     V, F = shapes.l_cage()
     mesh = to_polydata(V, F)
@@ -291,14 +291,14 @@ def test_to_polydata_keeps_the_mesh():
 
 
 def test_set_backend_trame_when_installed():
-    from cagelab import plotting
+    from cagelab.book import plotting
 
     assert plotting.set_backend("trame") == "trame"      # pinned in requirements.txt
     assert plotting.set_backend("static") == "static"
 
 
 def test_set_backend_falls_back_to_static_without_trame(capsys, monkeypatch):
-    from cagelab import plotting
+    from cagelab.book import plotting
 
     monkeypatch.setitem(sys.modules, "trame", None)         # as if it were not installed
     assert plotting.set_backend("trame") == "static"

@@ -9,7 +9,7 @@ import nbformat
 import pytest
 import yaml
 
-from cagelab.exercises import ROOT
+from cagelab.grading.exercises import ROOT
 
 CHAPTERS = ROOT / "chapters"
 NOTEBOOKS = sorted(CHAPTERS.rglob("*.ipynb"))
@@ -77,7 +77,7 @@ def test_notebook_kernel_is_python3(path):
 def test_notebook_uses_the_course_loader_and_no_network(path):
     nb = nbformat.read(path, as_version=4)
     source = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-    # chapter code comes through cagelab.course.chapter(...), never imported directly
+    # chapter code comes through cagelab.book.course.chapter(...), never imported directly
     assert not re.search(r"^\s*(from|import)\s+(solutions|exercises)\b", source, flags=re.M)
     assert not re.search(r"^\s*(from\s+mvc\s+import|import\s+mvc\b)", source, flags=re.M)
     assert "sys.path" not in source

@@ -1,4 +1,4 @@
-"""The offline slide builder (cagelab.slides): one section per slide, math left for a local
+"""The offline slide builder (cagelab.book.slides): one section per slide, math left for a local
 MathJax, nothing fetched from the network."""
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import re
 
 import pytest
 
-from cagelab import slides
-from cagelab.exercises import ROOT
+from cagelab.book import slides
+from cagelab.grading.exercises import ROOT
 
 DECK = """# A title
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from cagelab.exercises import CHAPTER_MODULES, ROOT
+from cagelab.grading.exercises import CHAPTER_MODULES, ROOT
 
 
 def pytest_addoption(parser):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import nbformat
 
-from cagelab.exercises import ROOT, out_of_date
+from cagelab.grading.exercises import ROOT, out_of_date
 
 __all__ = ["release"]
 

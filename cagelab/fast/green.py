@@ -41,9 +41,9 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from cagelab.fast_mvc import cage_edges
-from cagelab.threads import numba_threads
-from cagelab.validate import CageError, as_cage, as_points, cage_scale
+from cagelab.fast.mvc import cage_edges
+from cagelab.fast.threads import numba_threads
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale
 
 __all__ = ["green_coordinates_fast", "ON_CAGE_EPS"]
 

@@ -12,7 +12,7 @@ slides are shown.
 
 Usage::
 
-    python -m cagelab.slides [lectures_dir] [out_dir]     # default: lectures/ -> _build/html/lectures/
+    python -m cagelab.book.slides [lectures_dir] [out_dir]     # default: lectures/ -> _build/html/lectures/
 
 or from Python: ``build_deck("lectures/01_mvc.md", "_build/html/lectures")``.
 """
@@ -27,11 +27,11 @@ from pathlib import Path
 from markdown_it import MarkdownIt
 from mdit_py_plugins.dollarmath import dollarmath_plugin
 
-from cagelab.exercises import ROOT
+from cagelab.grading.exercises import ROOT
 
 __all__ = ["split_slides", "render_slide", "build_deck", "build_all", "mathjax_dir", "main"]
 
-#: Where ``python -m cagelab.slides`` reads and writes by default.
+#: Where ``python -m cagelab.book.slides`` reads and writes by default.
 DEFAULT_LECTURES = ROOT / "lectures"
 DEFAULT_OUT = ROOT / "_build" / "html" / "lectures"
 
@@ -278,7 +278,7 @@ def build_all(lectures_dir=DEFAULT_LECTURES, out_dir=DEFAULT_OUT):
 
 
 def main(argv=None):
-    """``python -m cagelab.slides [lectures_dir] [out_dir]``."""
+    """``python -m cagelab.book.slides [lectures_dir] [out_dir]``."""
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) > 2 or any(a in ("-h", "--help") for a in args):
         print(__doc__.split("Usage::")[1].split("or from")[0].strip())

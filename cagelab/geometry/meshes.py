@@ -2,7 +2,7 @@
 
 Everything here works offline: the ant, the nut and the sphere are the example files that
 ship inside pyvista (pyvista never downloads them), the bar is generated, and the ant's cage
-is a data file of this package made by :mod:`cagelab.autocage`.
+is a data file of this package made by :mod:`cagelab.geometry.autocage`.
 
 Every function returns ``(V, F)``: vertices (m, 3) float64 and triangles (t, 3) int64,
 counter-clockwise seen from outside.
@@ -21,9 +21,9 @@ from importlib import resources
 
 import numpy as np
 
-from cagelab.shapes import (box_cage, grid_box_cage, icosphere_cage, icosphere_inradius,
+from cagelab.geometry.shapes import (box_cage, grid_box_cage, icosphere_cage, icosphere_inradius,
                             l_cage, notched_box_cage)
-from cagelab.validate import CageError
+from cagelab.geometry.validate import CageError
 
 __all__ = ["MeshError", "list_meshes", "load_mesh", "list_cages", "load_cage",
            "read_mesh", "write_mesh"]
@@ -136,7 +136,7 @@ def _sphere_cage():
 
 
 _CAGES = {
-    "ant": ("automatic cage of the ant (offset surface + decimation, cagelab.autocage)", _ant_cage),
+    "ant": ("automatic cage of the ant (offset surface + decimation, cagelab.geometry.autocage)", _ant_cage),
     "bar": ("8 x 2 x 2 subdivided box around the bar mesh (144 triangles)", _bar_cage),
     "box": ("the 12-triangle box from (-1, -1, -1) to (1, 1, 1)", box_cage),
     "l": ("L-shaped prism of three unit cubes (non-convex)", l_cage),
@@ -154,7 +154,7 @@ def load_cage(name):
     """A named cage of the course.
 
     "ant", "bar" and "sphere" enclose the mesh of the same name; "box", "l" and "notched" are
-    the hand-made cages of :mod:`cagelab.shapes`.
+    the hand-made cages of :mod:`cagelab.geometry.shapes`.
 
     Parameters
     ----------

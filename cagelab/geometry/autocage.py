@@ -6,9 +6,9 @@ triangles; decimation brings it down to a cage's budget but pulls it towards the
 so every check runs after decimation, and a failed check means: try a larger offset.
 
 Needs libigl (``pip install libigl``). Only :func:`automatic_cage` does; the cages it made
-for the course ship as OBJ files that :func:`cagelab.meshes.load_cage` reads without it.
+for the course ship as OBJ files that :func:`cagelab.geometry.meshes.load_cage` reads without it.
 
-Run ``python -m cagelab.autocage`` to regenerate ``cagelab/data/ant_cage.obj``.
+Run ``python -m cagelab.geometry.autocage`` to regenerate ``cagelab/data/ant_cage.obj``.
 """
 from __future__ import annotations
 
@@ -20,8 +20,8 @@ import numpy as np
 import scipy.sparse as sparse
 from scipy.sparse.csgraph import connected_components
 
-from cagelab.geometry import mesh_intersections, self_intersections, winding_number
-from cagelab.validate import CageError, as_cage, cage_scale
+from cagelab.geometry.inside import mesh_intersections, self_intersections, winding_number
+from cagelab.geometry.validate import CageError, as_cage, cage_scale
 
 __all__ = ["automatic_cage", "cage_problems", "largest_component"]
 
@@ -56,7 +56,7 @@ def largest_component(V, F):
 def cage_problems(V_cage, F_cage, V, F, tol=1e-6):
     """Everything that keeps ``(V_cage, F_cage)`` from being a cage of the shape ``(V, F)``.
 
-    Checks: a valid closed, manifold, outward cage (:func:`cagelab.validate.as_cage`), in
+    Checks: a valid closed, manifold, outward cage (:func:`cagelab.geometry.validate.as_cage`), in
     one piece, without self-intersection, every shape vertex inside (winding number within
     ``tol`` of 1), no shape triangle meeting a cage triangle.
 
@@ -153,9 +153,9 @@ def automatic_cage(V, F, target_faces=200, offsets=DEFAULT_OFFSETS, grid=60, ver
 
 def main(argv=None):
     """Regenerate the shipped cages (today: the ant's) into cagelab/data/."""
-    from cagelab.meshes import load_mesh, write_mesh
+    from cagelab.geometry.meshes import load_mesh, write_mesh
 
-    out_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
+    out_dir = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     os.makedirs(out_dir, exist_ok=True)
     V, F = load_mesh("ant")
     start = time.perf_counter()
@@ -164,7 +164,7 @@ def main(argv=None):
     w = winding_number(V, Vc, Fc)
     path = os.path.join(out_dir, "ant_cage.obj")
     write_mesh(path, Vc, Fc,
-               comment=f"Cage of pyvista's ant, made by `python -m cagelab.autocage`\n"
+               comment=f"Cage of pyvista's ant, made by `python -m cagelab.geometry.autocage`\n"
                        f"automatic_cage(target_faces=200, grid=60): offset {offset} of the diagonal\n"
                        f"{len(Vc)} vertices, {len(Fc)} triangles")
     print(f"wrote {path}: {len(Fc)} triangles, offset {offset}, "

@@ -14,7 +14,7 @@ import tempfile
 from collections import OrderedDict
 from pathlib import Path
 
-from cagelab.exercises import CHAPTER_MODULES, ROOT, list_exercises
+from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises
 
 __all__ = ["run_tests", "score", "format_table", "gradescope_results", "failed_submission",
            "write_gradebook", "find_submissions"]

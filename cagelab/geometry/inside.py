@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cagelab.validate import CageError, as_points, cage_scale
+from cagelab.geometry.validate import CageError, as_points, cage_scale
 
 __all__ = ["winding_number", "require_inside", "check_encloses", "self_intersections", "mesh_intersections",
            "triangles_intersect"]
@@ -45,7 +45,7 @@ def winding_number(P, V, F):
 
     Examples
     --------
-    >>> from cagelab.shapes import box_cage
+    >>> from cagelab.geometry.shapes import box_cage
     >>> V, F = box_cage()
     >>> winding_number([[0, 0, 0], [3, 0, 0]], V, F).round(12)
     array([1., 0.])
@@ -267,7 +267,7 @@ def self_intersections(V, F, eps=None):
 
     Examples
     --------
-    >>> from cagelab.shapes import box_cage
+    >>> from cagelab.geometry.shapes import box_cage
     >>> self_intersections(*box_cage())
     []
     """

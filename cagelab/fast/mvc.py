@@ -60,8 +60,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from cagelab.threads import numba_threads
-from cagelab.validate import as_cage, as_points, cage_scale
+from cagelab.fast.threads import numba_threads
+from cagelab.geometry.validate import as_cage, as_points, cage_scale
 
 __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
            "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "CANCELLATION", "FAR_RATIO",
@@ -473,7 +473,7 @@ def mean_value_coordinates_fast(P, V, F, threads=None):
     Raises
     ------
     CageError
-        For a bad cage or bad points (see :func:`cagelab.validate.as_cage`).
+        For a bad cage or bad points (see :func:`cagelab.geometry.validate.as_cage`).
     ValueError
         For a number of threads out of range.
     """

@@ -9,7 +9,7 @@ and ``set_backend("trame")`` interactive views in a live Jupyter session.
 
 Examples
 --------
->>> from cagelab.meshes import load_mesh, load_cage
+>>> from cagelab.geometry.meshes import load_mesh, load_cage
 >>> pl = plot_cage(*load_mesh("ant"), *load_cage("ant"), screenshot="ant.png")  # doctest: +SKIP
 """
 from __future__ import annotations
@@ -46,14 +46,14 @@ def set_backend(name="static"):
             import trame  # noqa: F401
             import trame_vtk  # noqa: F401
         except ImportError:
-            print("cagelab.plotting: trame is not installed, using static images "
+            print("cagelab.book.plotting: trame is not installed, using static images "
                   "(pip install 'pyvista[jupyter]' for interactive views).", file=sys.stderr)
             name = "static"
     try:
         pv.set_jupyter_backend(name)
     except Exception as exc:                       # e.g. outside Jupyter, or trame broken
         if name != "static":
-            print(f"cagelab.plotting: {exc}; using static images.", file=sys.stderr)
+            print(f"cagelab.book.plotting: {exc}; using static images.", file=sys.stderr)
             name = "static"
             pv.set_jupyter_backend(name)
     _backend = name

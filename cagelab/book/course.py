@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from cagelab.exercises import ROOT
+from cagelab.grading.exercises import ROOT
 
 __all__ = ["implementation_dir", "chapter"]
 

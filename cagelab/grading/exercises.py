@@ -19,7 +19,7 @@ from pathlib import Path
 __all__ = ["Exercise", "CHAPTER_MODULES", "list_exercises", "make_stub_source", "sync",
            "out_of_date", "ROOT"]
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 #: The chapter modules, in course order (DESIGN.md: implementations are directories).
 CHAPTER_MODULES = ["mvc", "harmonic", "pmvc", "green", "vhm", "transfer"]

@@ -45,9 +45,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from cagelab.geometry import require_inside
-from cagelab.threads import numba_threads
-from cagelab.validate import CageError, as_cage, as_points, signed_volume
+from cagelab.geometry.inside import require_inside
+from cagelab.fast.threads import numba_threads
+from cagelab.geometry.validate import CageError, as_cage, as_points, signed_volume
 
 __all__ = ["positive_mean_value_coordinates_fast", "cube_map_directions", "RESOLUTION", "HIT_EPS"]
 
