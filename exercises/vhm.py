@@ -158,7 +158,7 @@ def green_gradients(P, V, F):
     """
     P, V, F = _points_cage(P, V, F)
     # YOUR CODE HERE
-    raise NotImplementedError("green_gradients (part of the exercise above it)")
+    raise NotImplementedError("green_gradients (part of Exercise 5.1: gradients of the Green coordinates)")
 
 
 # Exercise 5.2 (4 points): Hessians of the Green coordinates, packed
@@ -210,7 +210,7 @@ def solid_angle_gradient(E):
     grad_omega : (..., 3) float64
     """
     # YOUR CODE HERE
-    raise NotImplementedError("solid_angle_gradient (part of the exercise above it)")
+    raise NotImplementedError("solid_angle_gradient (part of Exercise 5.2: Hessians of the Green coordinates, packed)")
 
 
 def pack_hessian(H):
@@ -258,7 +258,7 @@ def green_hessians(P, V, F):
     """
     P, V, F = _points_cage(P, V, F)
     # YOUR CODE HERE
-    raise NotImplementedError("green_hessians (part of the exercise above it)")
+    raise NotImplementedError("green_hessians (part of Exercise 5.2: Hessians of the Green coordinates, packed)")
 
 
 def _as_matrices(J):

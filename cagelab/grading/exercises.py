@@ -66,12 +66,13 @@ def make_stub_source(source, module="module"):
     lines = source.splitlines(keepends=True)
     out, i = [], 0
     exercise, function = None, None
+    latest = None                                   # the last exercise announced above
     while i < len(lines):
         line = lines[i]
         stripped = line.strip()
         m = _EXERCISE.match(line.rstrip("\n"))
         if m:
-            exercise = m
+            exercise = latest = m
         d = _DEF.match(line)
         if d:
             function = d.group(1)
@@ -95,7 +96,8 @@ def make_stub_source(source, module="module"):
             if exercise:
                 what = f"Exercise {exercise.group(1)} ({function}): {exercise.group(3)}"
             else:
-                what = f"{function} (part of the exercise above it)"
+                what = f"{function} (part of the exercise above it)" if latest is None else \
+                    f"{function} (part of Exercise {latest.group(1)}: {latest.group(3)})"
             out.append(f"{indent}# YOUR CODE HERE\n")
             out.append(f'{indent}raise NotImplementedError("{what}")\n')
         i = j + 1                                    # module level: dropped
