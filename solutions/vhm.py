@@ -51,10 +51,10 @@ PACKED = ((0, 0), (1, 1), (0, 1), (0, 2), (1, 2))
 #: Default weights of the three terms of the energy (see :func:`precompute`).
 WEIGHTS = {"position": 1e3, "rigidity": 1.0, "smoothness": 1e-4}
 
-#: Weight of the pull towards the rest map, relative to the largest diagonal entry of the
-#: normal matrix: enough to make the system definite where the constraints leave a map
-#: undetermined, far too small to move a solution the constraints do determine.
-REGULARISATION = 1e-12
+#: Weight of the pull towards the rest map's affine images, relative to the normal matrix's
+#: diagonal: enough to make the system definite where the constraints leave a map
+#: undetermined, too small to move visibly a solution the constraints do determine.
+REGULARISATION = 1e-6
 
 
 def _cross_matrix(d):
@@ -438,6 +438,36 @@ def _constraint_points(name, P, V, F, at_least):
     return P
 
 
+def _pull_matrix(V, F, weight):
+    """The pull towards the rest map and its affine images, as a quadratic form.
+
+    With ``Y = [X0, e]`` ((m + t), 4), ``e`` one on A's rows and zero on B's, the maps
+    ``X0 M^T + e t^T`` are the affine maps ``p -> M p + t`` (linear reproduction). The pull
+    is the squared distance from X to that span in the metric ``S = diag(weight)``:
+    ``X^T P X`` with ``P = S - S Y (Y^T S Y)^-1 Y^T S``. It vanishes on the identity and on
+    every rigid motion or similarity, so those stay exact solutions, and it settles every
+    direction the constraints leave free except the affine ones. With the normal matrix's
+    own diagonal as ``weight`` it is equally small against every row of the system, A's
+    (in units of length) and B's (without unit) alike, which keeps the system as well
+    conditioned as the pull allows.
+
+    Parameters
+    ----------
+    V : (m, 3), F : (t, 3)
+        The cage.
+    weight : (m + t,) float64
+        Positive metric, one entry per row of X.
+
+    Returns
+    -------
+    P : ((m + t), (m + t)) float64
+    """
+    m, t = len(V), len(F)
+    Y = np.column_stack([rest_map(V, F), np.r_[np.ones(m), np.zeros(t)]])
+    SY = weight[:, None] * Y
+    return np.diag(weight) - SY @ np.linalg.solve(Y.T @ SY, SY.T)
+
+
 # Exercise 5.4 (4 points): assembling and factorising the least-squares system
 def precompute(V, F, handles, rigid_points, smooth_points=None, weights=None):
     """Assemble the normal equations of the energy and factorise them, once per set of
@@ -450,12 +480,14 @@ def precompute(V, F, handles, rigid_points, smooth_points=None, weights=None):
         E = w_position / (h L^2) sum_i |f(h_i) - target_i|^2
           + w_rigidity / r       sum_j |J_f(r_j) - R_j|_F^2
           + w_smoothness L^2 / s sum_k |H_f(s_k)|_F^2
-          + mu (|A - V|^2 / L^2 + |B - N|^2),
+          + mu X^T P X,
 
-    each term a mean over its points, scaled so that the weights have no unit; the last
-    term, with ``mu = REGULARISATION`` times the largest diagonal entry of the normal matrix,
-    pulls towards the rest map (never towards zero, so the identity stays an exact
-    solution) and makes the system definite. ``|H|_F^2`` is the full Frobenius norm of
+    each term a mean over its points, scaled so that the weights have no unit. The last
+    term, with ``mu = REGULARISATION`` and P from :func:`_pull_matrix` (its metric the
+    diagonal of the normal matrix of the first three terms), pulls towards the rest map and
+    its affine images (never towards zero): the identity, rigid motions and similarities stay
+    exact solutions, and the system is definite as soon as the constraints fix an affine map (one
+    handle and one rigidity point, or four handles not in a plane). ``|H|_F^2`` is the full Frobenius norm of
     the 3 x 3 Hessians of the three components of f (not the sum of squares of the 5
     packed entries). The same ((m + t), (m + t)) normal matrix ``K`` serves the x, y and z
     columns of X.
@@ -480,8 +512,12 @@ def precompute(V, F, handles, rigid_points, smooth_points=None, weights=None):
         the basis at the handles; ``"gradients"`` (r, m + t, 3) at the rigidity points;
         ``"hessians"`` (s, m + t, 5) at the smoothness points; ``"w_position"``,
         ``"w_rigidity"``, ``"w_smoothness"`` (the coefficients in front of each sum above,
-        units and means included), ``"mu"``, ``"X0"`` ((m + t), 3) the rest map, ``"K"``
-        the normal matrix and ``"cholesky"`` its lower Cholesky factor.
+        units and means included), ``"mu"`` and ``"pull"`` ((m + t), (m + t)) the pull's
+        weight and matrix P, ``"X0"`` ((m + t), 3) the rest map, ``"K"`` the normal matrix
+        (pull included) and ``"cholesky"`` its lower Cholesky factor;
+        ``"rest_jacobians"`` (r, 3, 3) and ``"rest_smoothness"`` ((m + t), 3), the rest
+        map's Jacobians and its smoothness term's gradient (rounding noise around I and 0),
+        from which :func:`solve` builds its right-hand sides.
 
     Raises
     ------
@@ -496,6 +532,9 @@ def precompute(V, F, handles, rigid_points, smooth_points=None, weights=None):
         _constraint_points("smooth_points", smooth_points, V, F, 0)
     w = _check_weights(weights)
     L = cage_scale(V)
+    if len(rigid_points) == 0 and np.linalg.matrix_rank(handles - handles.mean(0), tol=1e-9 * L) < 3:
+        raise CageError("the system cannot be regularised: with no rigidity point the handles "
+                        "must fix an affine map (at least four, not in one plane).")
     ### BEGIN SOLUTION
     values = _basis_rows(handles, V, F)
     gradients = _gradient_rows(rigid_points, V, F)
@@ -507,20 +546,25 @@ def precompute(V, F, handles, rigid_points, smooth_points=None, weights=None):
     K = w_position * values.T @ values \
         + w_rigidity * np.einsum("jua,jva->uv", gradients, gradients) \
         + w_smoothness * np.einsum("kue,fe,fg,kvg->uv", hessians, W, W, hessians, optimize=True)
-    m = len(V)
-    scale = np.r_[np.full(m, 1.0 / L ** 2), np.ones(len(F))]       # |A - V|^2 / L^2 + |B - N|^2
-    mu = REGULARISATION * np.max(np.diag(K) / scale)
-    K = K + mu * np.diag(scale)
+    mu = REGULARISATION
+    pull = _pull_matrix(V, F, np.diag(K).copy())
+    K = K + mu * pull
     try:
         cholesky = scipy.linalg.cholesky(K, lower=True)
     except np.linalg.LinAlgError:
         raise CageError("the normal matrix is not positive definite even with the pull "
                         "towards the rest map: check the constraint points and weights.") from None
-    return {"V": V, "F": F, "handles": handles, "rigid_points": rigid_points,
-            "smooth_points": smooth_points, "values": values, "gradients": gradients,
-            "hessians": hessians, "w_position": w_position, "w_rigidity": w_rigidity,
-            "w_smoothness": w_smoothness, "mu": mu, "scale": scale, "X0": rest_map(V, F),
-            "K": K, "cholesky": cholesky}
+    X0 = rest_map(V, F)
+    state = {"V": V, "F": F, "handles": handles, "rigid_points": rigid_points,
+             "smooth_points": smooth_points, "values": values, "gradients": gradients,
+             "hessians": hessians, "w_position": w_position, "w_rigidity": w_rigidity,
+             "w_smoothness": w_smoothness, "mu": mu, "pull": pull, "X0": X0,
+             "K": K, "cholesky": cholesky}
+    # The rest map's own residuals (rounding noise: it is the identity), for solve().
+    state["rest_jacobians"] = jacobians(state, X0)
+    H0 = np.einsum("kue,ua->kae", hessians, X0) @ (W.T @ W)                  # (s, 3, 5)
+    state["rest_smoothness"] = -w_smoothness * np.einsum("kue,kae->ua", hessians, H0)
+    return state
     ### END SOLUTION
 
 
@@ -565,7 +609,7 @@ def energy_terms(state, X, rotations, targets):
         "position": state["w_position"] * float(np.sum((state["values"] @ X - targets) ** 2)),
         "rigidity": state["w_rigidity"] * float(np.sum((J - rotations) ** 2)),
         "smoothness": state["w_smoothness"] * float(np.sum((H @ _frobenius_rows().T) ** 2)),
-        "regularisation": state["mu"] * float(np.sum(state["scale"][:, None] * (X - state["X0"]) ** 2)),
+        "regularisation": state["mu"] * float(np.sum(X * (state["pull"] @ X))),
     }
 
 
@@ -587,9 +631,10 @@ def solve(state, targets, iterations=10, rotations=None, as_similar=False):
     Alternate, ``iterations`` times:
 
     1. global step: with the rotations fixed, solve the normal equations
-       ``K X = w_position Phi^T targets + w_rigidity sum_j G_j R_j^T + mu S X0`` (one
-       triangular solve each way with the stored Cholesky factor: nothing is factorised
-       here);
+       ``K X = w_position Phi^T targets + w_rigidity sum_j G_j R_j^T`` (one triangular
+       solve each way with the stored Cholesky factor: nothing is factorised here),
+       ``Phi`` (h, m + t) the basis at the handles, ``G_j`` (m + t, 3) the gradients at
+       rigidity point j (the smoothness term and the pull have no right-hand side);
     2. local step: replace each ``R_j`` by the closest rotation (or, with ``as_similar``,
        similarity) to the Jacobian ``J_f(r_j)``.
 
@@ -621,13 +666,19 @@ def solve(state, targets, iterations=10, rotations=None, as_similar=False):
     if int(iterations) != iterations or iterations < 1:
         raise CageError(f"iterations must be an integer >= 1, got {iterations!r}.")
     ### BEGIN SOLUTION
-    fixed = state["w_position"] * state["values"].T @ targets \
-        + state["mu"] * state["scale"][:, None] * state["X0"]
+    X0 = state["X0"]
+    # Solve for the change from the rest map, X = X0 + Delta, with right-hand sides built
+    # from the constraints' residuals at X0. They lie in the range of the constraints,
+    # where K is large, so rounding is not amplified in the directions only the tiny pull
+    # towards X0 controls: the identity comes out exact even when the system is nearly
+    # singular. (Building K X = b directly would lose up to 1/mu of the digits there.)
+    position = state["w_position"] * state["values"].T @ (targets - state["values"] @ X0)
+    rest = position + state["rest_smoothness"]
     project = closest_similarity if as_similar else closest_rotation
     energies = []
     for _ in range(int(iterations)):
-        rhs = fixed + state["w_rigidity"] * np.einsum("jua,jba->ub", state["gradients"], R)
-        X = scipy.linalg.cho_solve((state["cholesky"], True), rhs)
+        rigidity = np.einsum("jua,jba->ub", state["gradients"], R - state["rest_jacobians"])
+        X = X0 + scipy.linalg.cho_solve((state["cholesky"], True), rest + state["w_rigidity"] * rigidity)
         energies.append(sum(energy_terms(state, X, R, targets).values()))
         if len(R):
             R = project(jacobians(state, X))
