@@ -96,7 +96,7 @@ def test_triangle_gradient_of_psi(impl):
                 1e-12, points=P, hint="grad psi is -Q, chapter 4's Q = -Omega N + sum_k C_k (N x d_k)")
 
 
-@ex("5.1", points=1)
+@ex("5.1", points=0.5)
 def test_gradients_exact(impl):
     """Inside the box and the L, and outside them, the assembled gradients equal the
     40-digit derivatives (1e-12 relative to the largest entry)."""
@@ -111,7 +111,7 @@ def test_gradients_exact(impl):
     each_cage(test, ["box", "L"])
 
 
-@ex("5.1", points=1)
+@ex("5.1", points=0.5)
 def test_gradients_match_central_differences(impl):
     """On every cage, inside: the gradients equal central differences (step 1e-5 of the
     size) of chapter 4's green_coordinates (1e-6 relative)."""

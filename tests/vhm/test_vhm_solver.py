@@ -160,7 +160,7 @@ def test_rigid_motions_and_similarities(impl):
     each_cage(test, ["L", "bar", "ant"])
 
 
-@ex("5.5", points=1)
+@ex("5.5", points=0.5)
 def test_global_step_is_optimal(impl):
     """With the rotations fixed (one iteration from given rotations), the result minimises the
     energy: its gradient vanishes (1e-9 of the right-hand side), and the energy returned is
