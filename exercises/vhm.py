@@ -51,7 +51,7 @@ from green import (FOUR_PI, NEXT, PAIRS_PER_CHUNK, PREV, _dot, _norm, _vertex_in
 PACKED = ((0, 0), (1, 1), (0, 1), (0, 2), (1, 2))
 
 #: Default weights of the three terms of the energy (see :func:`precompute`).
-WEIGHTS = {"position": 1e3, "rigidity": 1.0, "smoothness": 1e-4}
+WEIGHTS = {"position": 1e3, "rigidity": 1.0, "smoothness": 1e-3}
 
 #: Weight of the pull towards the rest map's affine images, relative to the normal matrix's
 #: diagonal: enough to make the system definite where the constraints leave a map

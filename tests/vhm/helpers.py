@@ -11,7 +11,7 @@ from ..conftest import face_normals, inside_points
 from .test_vhm_rotation import random_rotations
 
 #: The chapter's default weights (solutions/README.md).
-WEIGHTS = {"position": 1e3, "rigidity": 1.0, "smoothness": 1e-4}
+WEIGHTS = {"position": 1e3, "rigidity": 1.0, "smoothness": 1e-3}
 
 
 def size(V):

@@ -101,6 +101,7 @@ def test_precompute_bad_input(impl):
     definite (three handles and no rigidity point)."""
     V, F = CAGES["L"]
     handles, rigid, smooth = constraint_points(V, F)
+    call(impl.vhm.precompute, V, F, handles, rigid, smooth)          # good input first
     bad = {
         "a handle outside the cage": (outside_points(V, F, 1), rigid, None),
         "no handle": (np.zeros((0, 3)), rigid, None),
