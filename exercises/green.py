@@ -16,8 +16,10 @@ vertices and ``n_j`` by the moved faces' normals, scaled by each face's stretch 
 The resulting coordinates
 
 * sum to one (``phi`` only) and reproduce ``eta`` with the normals, inside the cage,
-* are harmonic, and the deformation they give is quasi-conformal: a similarity of the
-  cage moves the points by the same similarity (affine maps are not reproduced),
+* are harmonic (so the deformation is smooth inside, with no guarantee against fold-overs
+  under large edits), and the deformation is quasi-conformal (its distortion stays bounded;
+  in 2D the same construction is exactly conformal): a similarity of the cage moves the
+  points by the same similarity (affine maps are not reproduced),
 * are not positive (``phi`` can be negative; ``psi > 0`` inside).
 
 Outside the cage the same integrals give ``sum phi = 0`` and reproduce 0, not the point:
@@ -72,9 +74,9 @@ def _norm(X):
 def solid_angle(E):
     """Signed solid angle under which a point sees a triangle.
 
-    Van Oosterom and Strackee (1983): with ``a, b, c`` the vectors from the point to the
-    corners,
-    ``tan(Omega / 2) = det[a, b, c] / (|a||b||c| + (a.b)|c| + (a.c)|b| + (b.c)|a|)``.
+    Van Oosterom and Strackee (1983): with ``e_0, e_1, e_2`` the vectors from the point to
+    the corners, ``tan(Omega / 2) = det[e_0, e_1, e_2] / (|e_0||e_1||e_2| + (e_0.e_1)|e_2|
+    + (e_0.e_2)|e_1| + (e_1.e_2)|e_0|)``.
 
     Parameters
     ----------
@@ -110,16 +112,22 @@ def triangle_terms(E):
 
     The closed form of Ben-Chen, Weber and Gotsman (2009, appendix). Per triangle, with
     ``e_k = v_k - eta``, ``d_k = v_{k+1} - v_{k-1}`` (edge k), ``N`` the unit normal, ``A`` the
-    area, ``Omega`` the signed solid angle divided by 4 pi, ``h = e_0 . N`` the height of
+    area, ``Omega`` the signed solid angle divided by 4 pi, ``z = e_0 . N`` the height of
     the triangle's plane above the point,
 
     * ``C_k = L_k / (4 pi |d_k|)`` with ``L_k`` the edge logarithm of :func:`edge_logs`
       (write it too: it is where the digits are lost near an edge),
     * ``J_k = e_{k-1} x e_{k+1}`` and ``Q = -Omega N + sum_k C_k (N x d_k)``,
     * ``phi_k = Q . J_k / (2 A)`` (added to the coordinate of the triangle's corner k),
-    * ``psi = -Omega h - sum_k C_k (J_k . N)``
+    * ``psi = -Omega z - sum_k C_k (J_k . N)``
       (the appendix writes the first term as ``-3 Omega Vol / A``, with
-      ``Vol = det[e_0, e_1, e_2] / 6 = A h / 3``).
+      ``Vol = det[e_0, e_1, e_2] / 6 = A z / 3``).
+
+    Summed over the three corners, ``phi_0 + phi_1 + phi_2 = Omega`` whatever the edge
+    terms ``C_k`` are (the ``J_k`` sum to ``-2 A N`` and every ``N x d_k`` is orthogonal to
+    ``N``): the partition of unity cannot see
+    an error in the edge logarithms, the coordinates themselves and linear reproduction
+    (through ``psi``) can.
 
     ``phi_k`` is the integral over the triangle of the hat function of corner k times
     ``(x - eta) . N / (4 pi |x - eta|^3)`` and ``psi`` that of ``1 / (4 pi |x - eta|)``.
@@ -140,7 +148,7 @@ def triangle_terms(E):
     Hints: compute the area and the normal from ``E`` itself (``e_1 - e_0`` and
     ``e_2 - e_0`` are edges), with no threshold on any quantity that has a unit: a cage
     in millimetres must give the same ``phi`` as in metres. In the triangle's plane
-    ``Omega = 0`` and ``h = 0`` come out of the formulas, with no special case.
+    ``Omega = 0`` and ``z = 0`` come out of the formulas, with no special case.
     """
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 4.2 (triangle_terms): one triangle's contribution to phi and psi")
@@ -152,8 +160,9 @@ def edge_logs(E):
 
     ``R_k = |e_{k+1}| + |e_{k-1}|`` is the sum of the distances from the point to the ends
     of edge k and ``|d_k|`` the edge's length. Close to the edge ``R_k - |d_k|`` is a
-    difference of nearly equal numbers (the naive quotient loses about four digits at
-    1e-7 of the size from the edge and is infinite at 1e-10). Instead, with
+    difference of nearly equal numbers: the naive quotient loses about two digits of
+    ``R_k - |d_k|`` per decade of distance, keeps only about four digits of the logarithm
+    (relative error about 1e-4) at 1e-7 of the size from the edge, and is infinite at 1e-10. Instead, with
     ``r_1, r_2`` the distances and ``e_1, e_2`` the vectors to the ends,
     ``R^2 - d^2 = 2 q`` with ``q = r_1 r_2 + e_1 . e_2``, and when ``e_1 . e_2 < 0`` (the
     point sees the edge under more than 90 degrees)
@@ -194,12 +203,14 @@ def face_normals(V, F):
 def stretch_factors(V, F, V_deformed):
     """How much each cage triangle is stretched by a deformation of the cage.
 
-    The linear map ``T`` that takes a rest triangle (edges ``u = v_1 - v_0``,
-    ``v = v_2 - v_0``) to its deformed version (``u'``, ``v'``) has singular values
+    The linear map ``T`` that takes a rest triangle (edges ``a = v_1 - v_0``,
+    ``b = v_2 - v_0``) to its deformed version (``a'``, ``b'``) has singular values
     ``sigma_1, sigma_2``; the stretch factor is their quadratic mean,
     ``s = sqrt((sigma_1^2 + sigma_2^2) / 2)``. Without an SVD:
-    ``s = sqrt(|u'|^2 |v|^2 - 2 (u' . v') (u . v) + |v'|^2 |u|^2) / (sqrt(8) A)``, A the rest
-    area. It scales the deformed unit normal: a face that grows pushes the space beyond it
+    ``s = sqrt(|a'|^2 |b|^2 - 2 (a' . b') (a . b) + |b'|^2 |a|^2) / (sqrt(8) A)``, A the rest
+    area. (In 2D the analogous factor, the ratio of an edge's lengths, makes the Green
+    deformation exactly conformal; in 3D, where by Liouville's theorem only Moebius maps are
+    conformal, this choice gives quasi-conformal maps: bounded distortion.) It scales the deformed unit normal: a face that grows pushes the space beyond it
     proportionally, as a similarity must.
 
     Parameters
@@ -214,8 +225,8 @@ def stretch_factors(V, F, V_deformed):
     Returns
     -------
     s : (t,) float64
-        Positive stretch factors; 1 for a rigid motion, ``c`` for a uniform scaling by
-        ``c``. (Not ``sqrt(A' / A)``: that is the geometric mean ``sqrt(sigma_1 sigma_2)``.)
+        Positive stretch factors; 1 for a rigid motion, ``mu`` for a uniform scaling by
+        ``mu``. (Not ``sqrt(A' / A)``: that is the geometric mean ``sqrt(sigma_1 sigma_2)``.)
     """
     V = as_points(V, name="V")
     V_deformed = as_points(V_deformed, name="V_deformed")

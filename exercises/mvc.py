@@ -100,11 +100,14 @@ def triangle_weights(d, U, theta):
     """Unnormalised mean value weights of one triangle's corners (point off the triangle).
 
     Ju et al. give, for corner ``i``,
-    ``w_i = (theta_i - c_{i+1} theta_{i-1} - c_{i-1} theta_{i+1}) / (d_i sin(theta_{i+1}) s_{i-1})``
-    with ``h = (theta_0 + theta_1 + theta_2) / 2``,
-    ``c_i = 2 sin(h) sin(h - theta_i) / (sin(theta_{i+1}) sin(theta_{i-1})) - 1`` and
-    ``s_i = sign(det[u_0, u_1, u_2]) sqrt(1 - c_i^2)``. ``c_i`` and ``s_i`` are the cosine
-    and the (signed) sine of the spherical triangle's angle at corner ``i``.
+    ``w_i = (theta_i - cos(alpha_{i+1}) theta_{i-1} - cos(alpha_{i-1}) theta_{i+1}) / (d_i sin(theta_{i+1}) sin(alpha_{i-1}))``
+    with the half perimeter ``tau = (theta_0 + theta_1 + theta_2) / 2``,
+    ``cos(alpha_i) = 2 sin(tau) sin(tau - theta_i) / (sin(theta_{i+1}) sin(theta_{i-1})) - 1`` and
+    ``sin(alpha_i) = sign(det[u_0, u_1, u_2]) sqrt(1 - cos(alpha_i)^2)``. ``alpha_i`` is the
+    spherical triangle's angle at corner ``i``, taken with the sign of the determinant, so
+    that its sine is negative for a triangle seen from its back. (Ju et al. and the
+    lecture's listing write ``h`` for ``tau``, ``c_i`` for ``cos(alpha_i)`` and ``s_i`` for
+    ``sin(alpha_i)``; the course keeps ``c_i`` for cage vertices and ``h`` for a grid step.)
 
     When the query point lies in the triangle's plane but outside it, the spherical
     triangle is flat and contributes nothing: return zeros for that triangle (detect it
@@ -129,12 +132,13 @@ def triangle_weights(d, U, theta):
         the coordinates are normalised).
 
     Hint (a challenge, worth one point of exercise 1.4): close to the triangle's plane,
-    ``c_i`` tends to +-1 and the numerator to zero, and the formula above loses up to half
-    of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients:
-    ``s_i = det / (sin(theta_{i+1}) sin(theta_{i-1}))`` (the spherical law of sines),
-    ``c_i`` from the normals of the sides' great circles, ``1 - |c_i| = s_i^2 / (1 + |c_i|)``,
-    and the small angle sums ``theta_{i+1} + theta_{i-1} - theta_i`` from
-    ``sin(h - theta_i) = sin(theta_{i+1}) sin(theta_{i-1}) (1 + c_i) / (2 sin h)``.
+    ``cos(alpha_i)`` tends to +-1 and the numerator to zero, and the formula above loses up
+    to half of the digits (errors near 1e-8 at 1e-8 from the plane). Stable ingredients:
+    ``sin(alpha_i) = det / (sin(theta_{i+1}) sin(theta_{i-1}))`` (the spherical law of sines),
+    ``cos(alpha_i)`` from the normals of the sides' great circles,
+    ``1 - |cos(alpha_i)| = sin(alpha_i)^2 / (1 + |cos(alpha_i)|)``, and the small angle sums
+    ``theta_{i+1} + theta_{i-1} - theta_i`` from
+    ``sin(tau - theta_i) = sin(theta_{i+1}) sin(theta_{i-1}) (1 + cos(alpha_i)) / (2 sin tau)``.
     """
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 1.2 (triangle_weights): one triangle's weights for a point off the triangle")
@@ -157,10 +161,15 @@ FAR_RULE = _collapsed_gauss_rule(FAR_ORDER)
 def far_triangle_weights(E):
     """The weights of :func:`triangle_weights` by quadrature, for triangles that look small.
 
-    The closed form computes a numerator of order theta^3 from terms of order theta, so it
-    keeps about 16 - 3.5 |log10(theta)| digits for a triangle seen under the angle theta;
-    seen from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact
-    to rounding.
+    The closed form computes a numerator of order theta^3 from terms of order theta, each
+    with a rounding error of relative size 1e-16: Ju et al.'s formula as written keeps about
+    16 - 2 |log10(theta)| digits for a triangle seen under the small angle theta (2 digits
+    per decade of distance; chapter 1 measures it against 60-digit arithmetic), and the
+    rewritten form of :func:`triangle_weights`, built for accuracy near the triangle's
+    plane, keeps fewer still far away. Outside the cage the cancellation between the
+    triangles of a closed surface magnifies what is lost by the distance over the cage's
+    size, one more digit per decade. Seen from far away, the triangle is a smooth integrand
+    and a fixed Gauss rule is exact to rounding.
 
     ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
     (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors
@@ -250,7 +259,8 @@ def mean_value_coordinates(P, V, F):
 
     Hints: treat, per point, three cases in this order: on a cage vertex (the unit row
     ``e_i``), on a cage triangle (:func:`on_triangle_weights`, detected by a vanishing
-    determinant and ``pi - h < ON_TRIANGLE_EPS``), and everywhere else
+    determinant and ``pi - tau < ON_TRIANGLE_EPS``, tau the half perimeter of
+    :func:`triangle_weights`), and everywhere else
     (:func:`triangle_weights` summed per vertex, then normalised). Process the points in
     chunks so that memory stays bounded. (The reference also integrates small far
     triangles by quadrature, :func:`far_triangle_weights`, where the weights of a point

@@ -10,7 +10,9 @@ each direction see only the *first* piece of cage along it:
 normalised to sum to one, where ``x(omega)`` is the first point of the cage hit by the ray
 from ``eta`` in the direction ``omega`` and ``Gamma_i`` is the hat function of cage vertex
 ``i``. The integrand is never negative, so neither are the coordinates; parts of the cage
-hidden from ``eta`` get no weight at all. There is no closed form: the integral is
+hidden from ``eta`` get no weight at all, and a cage vertex gets zero exactly when all its
+triangles are hidden (on a convex cage nothing is hidden: PMVC equal MVC, as global as they
+are). There is no closed form: the integral is
 approximated here by casting one ray through the centre of every pixel of a cube map
 around ``eta`` and weighting each hit by the pixel's exact solid angle.
 
@@ -68,9 +70,9 @@ def cube_map_directions(resolution=RESOLUTION):
     """Ray directions through the pixel centres of a cube map, with each pixel's solid angle.
 
     The cube [-1, 1]^3 around the point has six faces; each is cut into ``r x r`` square
-    pixels (``r = resolution``). Pixel ``(i, j)`` of the face ``x_a = s`` (axis ``a``, sign
-    ``s = +1`` or ``-1``) has its centre at ``x_a = s``, ``x_{a+1} = c_i``, ``x_{a+2} = c_j``
-    with ``c_i = (2 i + 1 - r) / r`` (axes cyclic). Its direction is that centre, normalised;
+    pixels (``r = resolution``). Pixel ``(i, j)`` of the face ``x_a = +1`` or ``x_a = -1``
+    (axis ``a``) has its centre at ``x_a = +-1``, ``x_{a+1} = g_i``, ``x_{a+2} = g_j``
+    with ``g_i = (2 i + 1 - r) / r`` (axes cyclic). Its direction is that centre, normalised;
     its weight is the exact solid angle the pixel subtends at the cube's centre. Pixels near
     the cube's corners are seen obliquely and from farther away, so they subtend less than
     those at the faces' centres: equal weights would over-count the corners' directions.
@@ -107,7 +109,7 @@ def cube_map_directions(resolution=RESOLUTION):
 def first_hit(origin, D, V, F):
     """The visibility of the cage from ``origin``: the first triangle along each ray.
 
-    Along the ray ``origin + s D[k]`` (``s > 0``) find the nearest intersection with a cage
+    Along the ray ``origin + rho D[k]`` (``rho > 0``) find the nearest intersection with a cage
     triangle. A triangle counts as hit when all three barycentric coordinates of the
     intersection are ``>= -HIT_EPS``, so that a ray through a shared edge or vertex always
     hits; among equally near hits (an edge, a vertex) any one will do, since they are the
@@ -135,11 +137,14 @@ def first_hit(origin, D, V, F):
         non-negative, summing to one, ``B[k] @ V[F[tri[k]]] = origin + dist[k] D[k]``;
         zeros where nothing is hit.
 
-    Hint: Moller and Trumbore's test solves ``origin + s d = a + u (b - a) + v (c - a)``
-    for ``(s, u, v)`` by Cramer's rule, with ``e1 = b - a``, ``e2 = c - a``, ``q = (origin - a)
-    x e1``: ``det = (d x e2) . e1``, ``u = (d x e2) . (origin - a) / det``,
-    ``v = d . q / det``, ``s = e2 . q / det``. Test all rays against all triangles at once in
-    chunks of rays (broadcasting (k, 1, 3) against (1, t, 3)), keep the smallest ``s > 0``
+    Hint: Moller and Trumbore's test solves
+    ``origin + rho d = v_0 + beta_1 (v_1 - v_0) + beta_2 (v_2 - v_0)`` (``d = D[k]``, the
+    triangle's corners ``v_0, v_1, v_2``) for ``(rho, beta_1, beta_2)`` by Cramer's rule, with
+    ``e1 = v_1 - v_0``, ``e2 = v_2 - v_0``, ``q = (origin - v_0) x e1``: ``det = (d x e2) . e1``,
+    ``beta_1 = (d x e2) . (origin - v_0) / det``, ``beta_2 = d . q / det``,
+    ``rho = e2 . q / det``; the hit's barycentric coordinates are
+    ``(1 - beta_1 - beta_2, beta_1, beta_2)``. Test all rays against all triangles at once in
+    chunks of rays (broadcasting (k, 1, 3) against (1, t, 3)), keep the smallest ``rho > 0``
     per ray. Clip the tolerated tiny negative coordinates to zero and renormalise.
     """
     # YOUR CODE HERE
