@@ -233,7 +233,8 @@ def _far_triangle_weights(E, i0, i1, i2, bary, omega):
     ``w_i = sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k}
     E_k`` (the point to the node), with ``N = (E_1 - E_0) x (E_2 - E_0)``. Seen from far
     away the triangle is a smooth integrand, and the rule is exact to rounding where the
-    closed form keeps only 16 - 3.5 |log10(theta)| digits. Returns (w0, w1, w2)."""
+    closed form loses two (Ju et al.'s formula as written) to three (the reference's
+    rewrite) digits per decade of distance, as chapter 1 measures. Returns (w0, w1, w2)."""
     ax, ay, az = E[i1, 0] - E[i0, 0], E[i1, 1] - E[i0, 1], E[i1, 2] - E[i0, 2]
     bx, by, bz = E[i2, 0] - E[i0, 0], E[i2, 1] - E[i0, 1], E[i2, 2] - E[i0, 2]
     nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
