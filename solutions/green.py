@@ -128,9 +128,8 @@ def triangle_terms(E):
 
     Summed over the three corners, ``phi_0 + phi_1 + phi_2 = Omega`` whatever the edge
     terms ``C_k`` are (the ``J_k`` sum to ``-2 A N`` and every ``N x d_k`` is orthogonal to
-    ``N``): the partition of unity cannot see
-    an error in the edge logarithms, the coordinates themselves and linear reproduction
-    (through ``psi``) can.
+    ``N``): the partition of unity cannot see an error in the edge logarithms; the
+    coordinates themselves and linear reproduction can.
 
     ``phi_k`` is the integral over the triangle of the hat function of corner k times
     ``(x - eta) . N / (4 pi |x - eta|^3)`` and ``psi`` that of ``1 / (4 pi |x - eta|)``.
@@ -176,7 +175,8 @@ def edge_logs(E):
     of edge k and ``|d_k|`` the edge's length. Close to the edge ``R_k - |d_k|`` is a
     difference of nearly equal numbers: the naive quotient loses about two digits of
     ``R_k - |d_k|`` per decade of distance, keeps only about four digits of the logarithm
-    (relative error about 1e-4) at 1e-7 of the size from the edge, and is infinite at 1e-10. Instead, with
+    (relative error about 1e-4) at 1e-7 of the size from the edge, and is infinite at
+    1e-10. Instead, with
     ``r_1, r_2`` the distances and ``e_1, e_2`` the vectors to the ends,
     ``R^2 - d^2 = 2 q`` with ``q = r_1 r_2 + e_1 . e_2``, and when ``e_1 . e_2 < 0`` (the
     point sees the edge under more than 90 degrees)
@@ -230,10 +230,11 @@ def stretch_factors(V, F, V_deformed):
     ``sigma_1, sigma_2``; the stretch factor is their quadratic mean,
     ``s = sqrt((sigma_1^2 + sigma_2^2) / 2)``. Without an SVD:
     ``s = sqrt(|a'|^2 |b|^2 - 2 (a' . b') (a . b) + |b'|^2 |a|^2) / (sqrt(8) A)``, A the rest
-    area. (In 2D the analogous factor, the ratio of an edge's lengths, makes the Green
-    deformation exactly conformal; in 3D, where by Liouville's theorem only Moebius maps are
-    conformal, this choice gives quasi-conformal maps: bounded distortion.) It scales the deformed unit normal: a face that grows pushes the space beyond it
-    proportionally, as a similarity must.
+    area. It scales the deformed unit normal: a face that grows pushes the space beyond it
+    proportionally, as a similarity must. (In 2D the analogous factor, the ratio of an
+    edge's lengths, makes the Green deformation exactly conformal; in 3D, where by
+    Liouville's theorem only Moebius maps are conformal, this choice gives quasi-conformal
+    maps: bounded distortion.)
 
     Parameters
     ----------

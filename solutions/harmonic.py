@@ -12,17 +12,17 @@ There is no closed form; we solve on a regular grid of nodes, spacing ``h``:
    (:func:`boundary_values`);
 3. write the discrete Laplace equation at every INSIDE node, "each node is the average of
    its six neighbours" (:func:`laplace_system`), and solve it for all cage vertices at once,
-   slowly by iterative averaging (:func:`iterative_averaging`, the second of the lecture's two ways, beside a linear
-   solve) or fast
-   with conjugate gradients preconditioned by one multigrid cycle (:func:`multigrid_solve`);
+   slowly by iterative averaging (:func:`iterative_averaging`, one of the lecture's two ways,
+   the other being a linear solve) or fast with conjugate gradients preconditioned by one
+   multigrid cycle (:func:`multigrid_solve`);
 4. interpolate the node values trilinearly at the query points (:func:`trilinear_weights`).
 
 The result (:func:`harmonic_coordinates`) is, up to the discretisation, non-negative (the
 discrete maximum principle), a partition of unity (the system is linear, its solution unique,
-and the boundary values sum to one), equal to the hat functions on the cage and more local than mean value
-coordinates. Linear reproduction holds only up to the grid: a BOUNDARY node carries the
-value of a cage point up to ``sqrt(3) h`` away, so the error shrinks like ``h``.
-Harmonic coordinates are defined inside the cage only.
+and the boundary values sum to one), equal to the hat functions on the cage and more local
+than mean value coordinates. Linear reproduction holds only up to the grid: a BOUNDARY
+node carries the value of a cage point up to ``sqrt(3) h`` away, so the error shrinks like
+``h``. Harmonic coordinates are defined inside the cage only.
 
 Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles counter-clockwise seen
 from outside, ``P`` (n, 3) query points. Grid nodes are numbered in C order: node
