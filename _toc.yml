@@ -7,3 +7,4 @@ chapters:
   - file: chapters/02_harmonic
   - file: chapters/03_pmvc
   - file: chapters/04_green
+  - file: chapters/05_vhm

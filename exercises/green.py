@@ -181,7 +181,7 @@ def edge_logs(E):
         ``L[..., k]`` for the edge opposite corner k; infinite for a point on the edge.
     """
     # YOUR CODE HERE
-    raise NotImplementedError("edge_logs (part of Exercise 4.2: one triangle's contribution to phi and psi)")
+    raise NotImplementedError("Exercise 4.2 (edge_logs, part of it): one triangle's contribution to phi and psi")
 
 
 def face_normals(V, F):

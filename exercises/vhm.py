@@ -158,7 +158,7 @@ def green_gradients(P, V, F):
     """
     P, V, F = _points_cage(P, V, F)
     # YOUR CODE HERE
-    raise NotImplementedError("green_gradients (part of Exercise 5.1: gradients of the Green coordinates)")
+    raise NotImplementedError("Exercise 5.1 (green_gradients, part of it): gradients of the Green coordinates")
 
 
 # Exercise 5.2 (4 points): Hessians of the Green coordinates, packed
@@ -210,7 +210,7 @@ def solid_angle_gradient(E):
     grad_omega : (..., 3) float64
     """
     # YOUR CODE HERE
-    raise NotImplementedError("solid_angle_gradient (part of Exercise 5.2: Hessians of the Green coordinates, packed)")
+    raise NotImplementedError("Exercise 5.2 (solid_angle_gradient, part of it): Hessians of the Green coordinates, packed")
 
 
 def pack_hessian(H):
@@ -253,12 +253,12 @@ def green_hessians(P, V, F):
         Packed ``(xx, yy, xy, xz, yz)`` (see :func:`unpack_hessian`). Inside,
         ``sum_i v_i (x) H phi_i + sum_j n_j (x) H psi_j = 0`` (the identity has no curvature).
 
-    Hint: sum the triangles' full matrices per vertex first, then pack: only the sums are
-    symmetric.
+    Hint: a triangle's share of a vertex's Hessian is not symmetric on its own (only the
+    sum over the vertex's triangles is): sum the full matrices, then pack.
     """
     P, V, F = _points_cage(P, V, F)
     # YOUR CODE HERE
-    raise NotImplementedError("green_hessians (part of Exercise 5.2: Hessians of the Green coordinates, packed)")
+    raise NotImplementedError("Exercise 5.2 (green_hessians, part of it): Hessians of the Green coordinates, packed")
 
 
 def _as_matrices(J):

@@ -288,8 +288,8 @@ def green_hessians(P, V, F):
         Packed ``(xx, yy, xy, xz, yz)`` (see :func:`unpack_hessian`). Inside,
         ``sum_i v_i (x) H phi_i + sum_j n_j (x) H psi_j = 0`` (the identity has no curvature).
 
-    Hint: sum the triangles' full matrices per vertex first, then pack: only the sums are
-    symmetric.
+    Hint: a triangle's share of a vertex's Hessian is not symmetric on its own (only the
+    sum over the vertex's triangles is): sum the full matrices, then pack.
     """
     P, V, F = _points_cage(P, V, F)
     ### BEGIN SOLUTION

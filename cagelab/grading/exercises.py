@@ -97,7 +97,7 @@ def make_stub_source(source, module="module"):
                 what = f"Exercise {exercise.group(1)} ({function}): {exercise.group(3)}"
             else:
                 what = f"{function} (part of the exercise above it)" if latest is None else \
-                    f"{function} (part of Exercise {latest.group(1)}: {latest.group(3)})"
+                    f"Exercise {latest.group(1)} ({function}, part of it): {latest.group(3)}"
             out.append(f"{indent}# YOUR CODE HERE\n")
             out.append(f'{indent}raise NotImplementedError("{what}")\n')
         i = j + 1                                    # module level: dropped

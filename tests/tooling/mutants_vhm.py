@@ -15,12 +15,8 @@ MUTANTS = [
     ("trace-carrying pack (zz stored instead of yz)", "vhm", [
         ("PACKED = ((0, 0), (1, 1), (0, 1), (0, 2), (1, 2))", "PACKED = ((0, 0), (1, 1), (0, 1), (0, 2), (2, 2))"),
     ], ["test_hessians_exact", "test_hessians_match_central_differences"]),
-    ("Hessians packed before summing (per-triangle parts not symmetric)", "vhm", [
-        ('''        summed = S.T @ h_phi.reshape(k, 3 * t, 9).transpose(1, 0, 2).reshape(3 * t, 9 * k)
-        hess_phi[rows] = pack_hessian(summed.reshape(m, k, 3, 3).transpose(1, 0, 2, 3))''',
-         '''        h_phi = np.triu(h_phi) + np.swapaxes(np.triu(h_phi, 1), -1, -2)
-        summed = S.T @ h_phi.reshape(k, 3 * t, 9).transpose(1, 0, 2).reshape(3 * t, 9 * k)
-        hess_phi[rows] = pack_hessian(summed.reshape(m, k, 3, 3).transpose(1, 0, 2, 3))'''),
+    ("Hessian of phi with the opposite sign", "vhm", [
+        ("    hess_phi = -_cross_matrix(D) @ DQ[..., None, :, :]", "    hess_phi = _cross_matrix(D) @ DQ[..., None, :, :]"),
     ], ["test_hessians_exact", "test_hessian_identities"]),
     ("grad psi with its sign flipped", "vhm", [
         ("    return grad_phi, -Q\n", "    return grad_phi, Q\n"),
