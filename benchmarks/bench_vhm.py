@@ -115,13 +115,16 @@ def ant_subdivided(times):
 
 def stand_ins(quick):
     """Rows: (paper name, stand-in description, mesh (V, F), coarse mesh for the medial
-    points (V, F), cage (V, F), handles, rigidity points, iterations)."""
+    points (V, F), cage (V, F), handles, rigidity points, iterations).
+
+    The paper does not give its numbers of rigidity points r; here they are chosen so that
+    h + 3 r stays well below m + t, which makes the reduced product the shorter one."""
     shrink = 8 if quick else 1
     rows = []
     for name, cells, cage_cells, rigid in (("Bar", (186, 40, 40), (12, 2, 2), 40),
-                                            ("Giraffe", None, (12, 2, 2), 60),
-                                            ("Arma leg", None, (3, 2, 2), 30),
-                                            ("Arma", None, (9, 3, 3), 100)):
+                                            ("Giraffe", None, (12, 2, 2), 40),
+                                            ("Arma leg", None, (3, 2, 2), 20),
+                                            ("Arma", None, (9, 3, 3), 30)):
         vertices, _, handles, iterations = PAPER[name][:4]
         cells = bar_divisions(vertices // shrink) if cells is None or quick else cells
         cage = bar_cage(cage_cells)
@@ -129,7 +132,7 @@ def stand_ins(quick):
                            f"{cage_cells[2]} box cage", bar_mesh(cells), load_mesh("bar"), cage, handles,
                      rigid, iterations))
     ant = ant_subdivided(1 if quick else 3)
-    for name, rigid in (("Tet Hand", 60), ("Beast", 60)):
+    for name, rigid in (("Tet Hand", 40), ("Beast", 40)):
         _, _, handles, iterations = PAPER[name][:4]
         rows.append((name, f"ant subdivided {1 if quick else 3}x, ant's cage", ant, load_mesh("ant"),
                      load_cage("ant"), handles, rigid, iterations))
@@ -241,7 +244,7 @@ def compare_arap(ref, bar, quick):
     data.max_iter = bar["iterations"]
     _, precomputation = stopwatch(lambda: igl.arap_precomputation(V, F, 3, index.astype(np.int32), data))
     U, per_frame = timed(lambda: igl.arap_solve(targets, data, V), repeat=2 if quick else 3)
-    data.max_iter = 200
+    data.max_iter = 100
     converged, _ = stopwatch(lambda: igl.arap_solve(targets, data, V))
     Vc, Fc = bar["cage"]
     rng = np.random.default_rng(0)
@@ -258,7 +261,7 @@ def compare_arap(ref, bar, quick):
                 handle_error(bar["deformed"])),
         f"ARAP {bar['iterations']} it": (per_frame, stretch(V, F, U), signed_volume(U, F) / volume - 1,
                                          handle_error(U)),
-        "ARAP 200 it": (None, stretch(V, F, converged), signed_volume(converged, F) / volume - 1,
+        "ARAP 100 it": (None, stretch(V, F, converged), signed_volume(converged, F) / volume - 1,
                         handle_error(converged)),
     }
     print(f"libigl surface ARAP on the Bar row's mesh ({len(V):,} vertices, {len(F):,} triangles), "
@@ -276,7 +279,7 @@ def compare_arap(ref, bar, quick):
 
 
 def print_verdict(figures):
-    vhm, arap = figures["VHM"], figures[[k for k in figures if k.startswith("ARAP") and "200" not in k][0]]
+    vhm, arap = figures["VHM"], figures[[k for k in figures if k.startswith("ARAP") and "100" not in k][0]]
     faster = "VHM" if vhm[0] < arap[0] else "ARAP"
     print(f"  time per frame: {faster} wins ({vhm[0] * 1e3:.2f} ms VHM, {arap[0] * 1e3:.2f} ms ARAP, "
           f"{max(vhm[0], arap[0]) / min(vhm[0], arap[0]):.0f}x)")

@@ -132,47 +132,62 @@ def _jacobi_svd(A, W):
 
 
 @njit(**_JIT)
+def _cross(ax, ay, az, bx, by, bz):
+    """a x b, as three numbers."""
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(**_JIT)
 def _project_block(T, row, out, as_similar, A, W):
     """The closest rotation (or similarity) of the 3 x 3 block ``T[row:row + 3]`` into
-    ``out[row:row + 3]``. Scratch A, W (3, 3)."""
+    ``out[row:row + 3]``. Scratch A, W (3, 3). Scalars only: no allocation per matrix."""
     for i in range(3):
         for k in range(3):
             A[i, k] = T[row + i, k]
     _jacobi_svd(A, W)
-    sigma = np.empty(3)
-    for k in range(3):
-        sigma[k] = math.sqrt(A[0, k] ** 2 + A[1, k] ** 2 + A[2, k] ** 2)
+    sigma = (math.sqrt(A[0, 0] ** 2 + A[1, 0] ** 2 + A[2, 0] ** 2),
+             math.sqrt(A[0, 1] ** 2 + A[1, 1] ** 2 + A[2, 1] ** 2),
+             math.sqrt(A[0, 2] ** 2 + A[1, 2] ** 2 + A[2, 2] ** 2))
     # the two largest singular values, first and second
-    first = 0 if sigma[0] >= sigma[1] and sigma[0] >= sigma[2] else (1 if sigma[1] >= sigma[2] else 2)
-    second = -1
-    for k in range(3):
-        if k != first and (second < 0 or sigma[k] > sigma[second]):
-            second = k
-    if sigma[first] == 0.0:                                   # J = 0: every rotation is as near
+    smallest = 2 if sigma[2] <= sigma[0] and sigma[2] <= sigma[1] else (1 if sigma[1] <= sigma[0] else 0)
+    first, second = (1, 2) if smallest == 0 else ((0, 2) if smallest == 1 else (0, 1))
+    if sigma[second] > sigma[first]:
+        first, second = second, first
+    if sigma[first] == 0.0:             # J = 0: every rotation is as near; the reference's is I
         for i in range(3):
             for k in range(3):
-                out[row + i, k] = 1.0 if i == k else 0.0
+                out[row + i, k] = 1.0 if i == k and not as_similar else 0.0
         return
-    u1 = A[:, first] / sigma[first]
+    u1x, u1y, u1z = A[0, first] / sigma[first], A[1, first] / sigma[first], A[2, first] / sigma[first]
     if sigma[second] > 0.0:
-        u2 = A[:, second] / sigma[second]
+        u2x, u2y, u2z = A[0, second] / sigma[second], A[1, second] / sigma[second], A[2, second] / sigma[second]
     else:                                                     # rank 1: any unit vector normal to u1
-        axis = np.zeros(3)
-        axis[np.argmin(np.abs(u1))] = 1.0
-        u2 = np.cross(u1, axis)
-        u2 /= math.sqrt(u2[0] ** 2 + u2[1] ** 2 + u2[2] ** 2)
-    w1, w2 = W[:, first].copy(), W[:, second].copy()
-    u3, w3 = np.cross(u1, u2), np.cross(w1, w2)
-    scale = 1.0
+        if abs(u1x) <= abs(u1y) and abs(u1x) <= abs(u1z):
+            u2x, u2y, u2z = _cross(u1x, u1y, u1z, 1.0, 0.0, 0.0)
+        elif abs(u1y) <= abs(u1z):
+            u2x, u2y, u2z = _cross(u1x, u1y, u1z, 0.0, 1.0, 0.0)
+        else:
+            u2x, u2y, u2z = _cross(u1x, u1y, u1z, 0.0, 0.0, 1.0)
+        length = math.sqrt(u2x * u2x + u2y * u2y + u2z * u2z)
+        u2x, u2y, u2z = u2x / length, u2y / length, u2z / length
+    u3x, u3y, u3z = _cross(u1x, u1y, u1z, u2x, u2y, u2z)
+    w1x, w1y, w1z = W[0, first], W[1, first], W[2, first]
+    w2x, w2y, w2z = W[0, second], W[1, second], W[2, second]
+    w3x, w3y, w3z = _cross(w1x, w1y, w1z, w2x, w2y, w2z)
+    u1, u2, u3 = (u1x, u1y, u1z), (u2x, u2y, u2z), (u3x, u3y, u3z)
+    w1, w2, w3 = (w1x, w1y, w1z), (w2x, w2y, w2z), (w3x, w3y, w3z)
+    for i in range(3):
+        for k in range(3):
+            out[row + i, k] = u1[i] * w1[k] + u2[i] * w2[k] + u3[i] * w3[k]
     if as_similar:
         trace = 0.0
         for i in range(3):
             for k in range(3):
-                trace += (u1[i] * w1[k] + u2[i] * w2[k] + u3[i] * w3[k]) * T[row + i, k]
+                trace += out[row + i, k] * T[row + i, k]
         scale = max(0.0, trace / 3.0)
-    for i in range(3):
-        for k in range(3):
-            out[row + i, k] = scale * (u1[i] * w1[k] + u2[i] * w2[k] + u3[i] * w3[k])
+        for i in range(3):
+            for k in range(3):
+                out[row + i, k] *= scale
 
 
 @njit(**_JIT)

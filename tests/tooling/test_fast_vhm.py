@@ -162,6 +162,9 @@ def test_closest_rotation_where_not_unique(ref):
     assert np.abs(np.linalg.det(R) - 1).max() <= TOL_ROTATION
     distance = lambda R: np.linalg.norm(J - R, axis=(1, 2))
     assert np.abs(distance(R) - distance(ref.closest_rotation(J))).max() <= TOL_ROTATION
+    S = fast_vhm.closest_rotations_fast(J, as_similar=True)
+    assert np.abs(distance(S) - distance(ref.closest_similarity(J))).max() <= TOL_ROTATION
+    assert not S[0].any()                                    # J = 0: scale 0
 
 
 def test_bad_arguments(systems):
