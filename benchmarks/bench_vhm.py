@@ -202,10 +202,11 @@ def measure_row(ref, row, quick):
     (y, _), out["solve reduced"] = timed(lambda: fast_vhm.solve_coefficients(prepared, targets, iterations),
                                          repeat=repeat, min_time=0.2)
     for threads in (1, 2):
+        # more repeats than the solve: the products are bound by memory, which the machine shares
         full, out[f"full {threads}"] = timed(lambda: fast_vhm.deform_fast(W, A, B, threads=threads),
-                                            repeat=repeat, min_time=0.2)
+                                            repeat=repeat, min_time=0.1 if quick else 0.5)
         reduced, out[f"reduced {threads}"] = timed(lambda: fast_vhm.deform_reduced(rest, C, y, threads=threads),
-                                                   repeat=repeat, min_time=0.2)
+                                                   repeat=repeat, min_time=0.1 if quick else 0.5)
     exact = ref.deform(phi, psi, A, B)                                  # float64
     size = np.linalg.norm(Vm.max(0) - Vm.min(0))
     out["error full"] = np.abs(full - exact).max() / size
@@ -329,7 +330,9 @@ def main(argv=None):
     print()
     print("stand-ins, precomputation (s) and float32 error (of the mesh size):")
     for res in results:
-        print(f"  {res['name']:<9} {res['description']}, {res['r']} rigidity points: coordinates "
+        paper = PAPER[res["name"]]
+        print(f"  {res['name']:<9} {res['description']} (paper: {paper[0]:,} vertices, {paper[1]} faces; "
+              f"solve {paper[4]}, deformation {paper[5]} ms), {res['r']} rigidity points: coordinates "
               f"{res['coordinates']:.2f}, precompute {res['precompute']:.2f} (derivatives {res['derivatives']:.2f}, "
               f"Cholesky {res['factorisation']:.3f}), prepare {res['prepare']:.3f}, matrices {res['matrices']:.2f}; "
               f"error full {res['error full']:.1e}, reduced {res['error reduced']:.1e}")

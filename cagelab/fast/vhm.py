@@ -317,19 +317,54 @@ def mesh_matrix(phi, psi):
     return np.ascontiguousarray(np.hstack([phi, psi]), dtype=np.float32)
 
 
-@njit(parallel=True, cache=True, fastmath=True)
+#: Fast-math lets each row's sums be vectorised: their order does not matter at float32
+#: precision. Not used for the solver, whose operations follow the reference's.
+_JIT_PRODUCT = dict(cache=True, fastmath=True, error_model="numpy")
+
+
+@njit(**_JIT_PRODUCT)
+def _row_sums(W, i, Xt):
+    """``W[i] @ Xt.T`` (three numbers), the sums in float64."""
+    a0, a1, a2 = 0.0, 0.0, 0.0
+    for u in range(W.shape[1]):
+        w = np.float64(W[i, u])
+        a0 += w * Xt[0, u]
+        a1 += w * Xt[1, u]
+        a2 += w * Xt[2, u]
+    return a0, a1, a2
+
+
+@njit(**_JIT_PRODUCT)
+def _pair_sums(W, i, Xt):
+    """Rows i and i + 1 of ``W @ Xt.T`` (six numbers): each entry of Xt is loaded once for
+    both rows, which keeps the loop bound by reading W."""
+    a0, a1, a2, b0, b1, b2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for u in range(W.shape[1]):
+        x0, x1, x2 = Xt[0, u], Xt[1, u], Xt[2, u]
+        w, v = np.float64(W[i, u]), np.float64(W[i + 1, u])
+        a0 += w * x0
+        a1 += w * x1
+        a2 += w * x2
+        b0 += v * x0
+        b1 += v * x1
+        b2 += v * x2
+    return a0, a1, a2, b0, b1, b2
+
+
+@njit(parallel=True, **_JIT_PRODUCT)
 def _affine_product(W, Xt, offset, out):
     """``out = offset + W @ Xt.T``: W (n, k) float32, Xt (3, k) and offset, out (n, 3)
-    float64, the sums in float64. Fast-math lets each row's sums be vectorised (their
-    order does not matter at float32 precision)."""
-    n, k = W.shape
-    for i in prange(n):
-        a0, a1, a2 = 0.0, 0.0, 0.0
-        for u in range(k):
-            w = np.float64(W[i, u])
-            a0 += w * Xt[0, u]
-            a1 += w * Xt[1, u]
-            a2 += w * Xt[2, u]
+    float64, the sums in float64, two rows at a time."""
+    n = W.shape[0]
+    for pair in prange((n + 1) // 2):
+        i = 2 * pair
+        if i + 1 < n:
+            a0, a1, a2, b0, b1, b2 = _pair_sums(W, i, Xt)
+            out[i + 1, 0] = offset[i + 1, 0] + b0
+            out[i + 1, 1] = offset[i + 1, 1] + b1
+            out[i + 1, 2] = offset[i + 1, 2] + b2
+        else:
+            a0, a1, a2 = _row_sums(W, i, Xt)
         out[i, 0] = offset[i, 0] + a0
         out[i, 1] = offset[i, 1] + a1
         out[i, 2] = offset[i, 2] + a2

@@ -123,7 +123,7 @@ def test_mesh_deformation(ref, systems):
     to 1e-6 of the cage size."""
     state, prepared = systems["bar"]
     V, F = state["V"], state["F"]
-    P = inside_points(V, F, 300, seed=6)
+    P = inside_points(V, F, 301, seed=6)                    # odd: the product's last row alone
     phi, psi = ref.green_coordinates(P, V, F)
     targets = target_sets(state["handles"], 7)["large"]
     A_ref, B_ref, _ = ref.solve(state, targets, iterations=6)
