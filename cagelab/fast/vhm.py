@@ -107,11 +107,8 @@ def _rotate_columns(A, p, q, c, s):
 @njit(**_JIT)
 def _jacobi_svd(A, W):
     """One-sided Jacobi: rotate the columns of A (3, 3), in place, until they are mutually
-    orthogonal; W (3, 3) accumulates the rotations (from the identity). Then the
-    columns of A are ``sigma_i u_i`` and those of W the ``w_i``."""
-    for i in range(3):
-        for k in range(3):
-            W[i, k] = 1.0 if i == k else 0.0
+    orthogonal; W (3, 3), a rotation on entry, accumulates the rotations. Then the columns
+    of A are ``sigma_i u_i`` and those of W the ``w_i``, for the SVD of ``A_entry W_entry^T``."""
     for _ in range(_SWEEPS):
         rotated = False
         for p, q in ((0, 1), (0, 2), (1, 2)):
@@ -138,12 +135,19 @@ def _cross(ax, ay, az, bx, by, bz):
 
 
 @njit(**_JIT)
-def _project_block(T, row, out, as_similar, A, W):
+def _project_block(T, row, out, as_similar, A, W, warm):
     """The closest rotation (or similarity) of the 3 x 3 block ``T[row:row + 3]`` into
-    ``out[row:row + 3]``. Scratch A, W (3, 3). Scalars only: no allocation per matrix."""
+    ``out[row:row + 3]``. Scratch A (3, 3); W (3, 3) its right singular vectors on return.
+    With ``warm``, W holds on entry those of a nearby matrix (the previous iteration's
+    Jacobian): Jacobi then starts from ``T W`` and needs a sweep or two instead of five.
+    Scalars only otherwise: no allocation per matrix."""
     for i in range(3):
         for k in range(3):
-            A[i, k] = T[row + i, k]
+            if warm:
+                A[i, k] = T[row + i, 0] * W[0, k] + T[row + i, 1] * W[1, k] + T[row + i, 2] * W[2, k]
+            else:
+                A[i, k] = T[row + i, k]
+                W[i, k] = 1.0 if i == k else 0.0
     _jacobi_svd(A, W)
     sigma = (math.sqrt(A[0, 0] ** 2 + A[1, 0] ** 2 + A[2, 0] ** 2),
              math.sqrt(A[0, 1] ** 2 + A[1, 1] ** 2 + A[2, 1] ** 2),
@@ -191,11 +195,12 @@ def _project_block(T, row, out, as_similar, A, W):
 
 
 @njit(**_JIT)
-def _project_all(T, out, as_similar):
-    """Closest rotations (similarities) of the stacked 3 x 3 blocks of T (3 k, 3) into out."""
-    A, W = np.empty((3, 3)), np.empty((3, 3))
+def _project_all(T, out, as_similar, W, warm):
+    """Closest rotations (similarities) of the stacked 3 x 3 blocks of T (3 k, 3) into out;
+    W (k, 3, 3) the right singular vectors (see :func:`_project_block`)."""
+    A = np.empty((3, 3))
     for j in range(T.shape[0] // 3):
-        _project_block(T, 3 * j, out, as_similar, A, W)
+        _project_block(T, 3 * j, out, as_similar, A, W[j], warm)
 
 
 def closest_rotations_fast(J, as_similar=False):
@@ -219,7 +224,7 @@ def closest_rotations_fast(J, as_similar=False):
         raise CageError("J holds NaN or infinity.")
     T = np.ascontiguousarray(J.reshape(-1, 3))
     out = np.empty_like(T)
-    _project_all(T, out, bool(as_similar))
+    _project_all(T, out, bool(as_similar), np.empty((len(J), 3, 3)), False)
     return out.reshape(J.shape)
 
 
@@ -233,10 +238,11 @@ def _alternate(c, Z, J0T, Q, iterations, as_similar):
     rotations the last global step used.
     """
     D = Q - J0T
-    for _ in range(iterations):
+    W = np.empty((Q.shape[0] // 3, 3, 3))
+    for iteration in range(iterations):
         D = Q - J0T
-        T = c + np.dot(Z, D)                   # the global step's Jacobians, transposed
-        _project_all(T, Q, as_similar)         # the local step
+        T = c + np.dot(Z, D)                       # the global step's Jacobians, transposed
+        _project_all(T, Q, as_similar, W, iteration > 0)    # the local step
     return D
 
 
