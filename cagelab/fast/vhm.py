@@ -22,7 +22,8 @@ done once, in :func:`prepare`:
   a one-sided Jacobi SVD (accurate to the last bits, rank-deficient matrices included), then
   ``R = u1 w1^T + u2 w2^T + (u1 x u2)(w1 x w2)^T`` from the two largest singular pairs. That
   is the reference's ``U diag(1, 1, det(U W^T)) W^T``: both factors are rotations, and where
-  ``det J < 0`` the smallest singular direction is the one flipped.
+  ``det J < 0`` the smallest singular direction is the one flipped. From the second
+  iteration on, each Jacobi starts from the previous iteration's right singular vectors.
 
 Mesh deformation is one product with a float32 matrix streamed once per frame
 (:func:`mesh_matrix` and :func:`deform_fast`, the (n, m + t) matrix ``[phi, psi]``), or, shorter,

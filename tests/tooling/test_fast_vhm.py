@@ -35,15 +35,20 @@ CONSTRAINTS = {"L": (4, 25), "bar": (6, 40), "ant": (8, 100)}
 
 @pytest.fixture(scope="module")
 def ref():
-    """solutions/vhm.py, loaded from its file; it imports ``green`` from beside itself, so
-    solutions/ goes first on sys.path and a ``green`` loaded from elsewhere is dropped."""
+    """solutions/vhm.py, loaded from its file. It imports ``green`` from beside itself: for
+    the load, solutions/ goes first on sys.path and no other ``green`` is in sys.modules;
+    both are put back afterwards, so that an implementation loaded later in the same
+    session still finds its own chapter 4."""
     solutions = str(ROOT / "solutions")
-    if sys.path[:1] != [solutions]:
-        sys.path.insert(0, solutions)
-    green = sys.modules.get("green")
-    if green is not None and not getattr(green, "__file__", "").startswith(solutions):
-        del sys.modules["green"]
-    return load_reference("vhm")
+    saved_path, saved_green = list(sys.path), sys.modules.pop("green", None)
+    sys.path.insert(0, solutions)
+    try:
+        return load_reference("vhm")
+    finally:
+        sys.path[:] = saved_path
+        sys.modules.pop("green", None)
+        if saved_green is not None:
+            sys.modules["green"] = saved_green
 
 
 @pytest.fixture(scope="module")
