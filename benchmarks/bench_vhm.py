@@ -57,6 +57,7 @@ from cagelab import grid_box_cage, load_cage, load_mesh, signed_volume   # noqa:
 from cagelab.fast import vhm as fast_vhm                            # noqa: E402
 from cagelab.fast.green import green_coordinates_fast               # noqa: E402
 from cagelab.geometry import meshes                                 # noqa: E402
+from cagelab.geometry.distortion import jacobian_condition, triangle_stretch  # noqa: E402
 from bench_mvc import cpu_model, load_average, timed                # noqa: E402  (chapter 1's helpers)
 
 #: The paper's table (MATH.md section 5): vertices, cage faces, handles, iterations, solve,
@@ -220,20 +221,6 @@ def measure_row(ref, row, quick):
     return out
 
 
-def stretch(V, F, U):
-    """sigma_max / sigma_min (k,) of each triangle's map from its rest shape (V) to U."""
-    E = V[F[:, 1:]] - V[F[:, :1]]                                      # (k, 2, 3)
-    Q, Rr = np.linalg.qr(np.swapaxes(E, 1, 2))                         # rest edges in a plane frame
-    D = np.swapaxes(U[F[:, 1:]] - U[F[:, :1]], 1, 2)                    # (k, 3, 2)
-    S = np.linalg.svd(D @ np.linalg.inv(Rr), compute_uv=False)
-    return S[:, 0] / S[:, 1]
-
-
-def condition(J):
-    S = np.linalg.svd(J, compute_uv=False)
-    return S[:, 0] / S[:, 2]
-
-
 def percentiles(x):
     return f"median {np.median(x):.3f}, 95% {np.percentile(x, 95):.3f}, max {x.max():.3f}"
 
@@ -258,11 +245,11 @@ def compare_arap(ref, bar, quick):
     size = np.linalg.norm(V.max(0) - V.min(0))
     handle_error = lambda U: np.abs(U[index] - targets).max() / size
     figures = {
-        "VHM": (bar["frame"], stretch(V, F, bar["deformed"]), signed_volume(bar["deformed"], F) / volume - 1,
+        "VHM": (bar["frame"], triangle_stretch(V, F, bar["deformed"]), signed_volume(bar["deformed"], F) / volume - 1,
                 handle_error(bar["deformed"])),
-        f"ARAP {bar['iterations']} it": (per_frame, stretch(V, F, U), signed_volume(U, F) / volume - 1,
+        f"ARAP {bar['iterations']} it": (per_frame, triangle_stretch(V, F, U), signed_volume(U, F) / volume - 1,
                                          handle_error(U)),
-        "ARAP 100 it": (None, stretch(V, F, converged), signed_volume(converged, F) / volume - 1,
+        "ARAP 100 it": (None, triangle_stretch(V, F, converged), signed_volume(converged, F) / volume - 1,
                         handle_error(converged)),
     }
     print(f"libigl surface ARAP on the Bar row's mesh ({len(V):,} vertices, {len(F):,} triangles), "
@@ -274,8 +261,8 @@ def compare_arap(ref, bar, quick):
         timing = f"{seconds * 1e3:8.2f} ms/frame" if seconds is not None else " " * 17
         print(f"  {method:<12} {timing}  triangle stretch {percentiles(s)}; volume change {dv * 100:+.2f}%; "
               f"handle error {err:.1e} of the size")
-    print(f"  VHM Jacobians sigma_max/sigma_min: at {len(inside)} interior points {percentiles(condition(J_inside))}; "
-          f"at the {len(J_rigid)} rigidity points {percentiles(condition(J_rigid))}")
+    print(f"  VHM Jacobians sigma_max/sigma_min: at {len(inside)} interior points {percentiles(jacobian_condition(J_inside))}; "
+          f"at the {len(J_rigid)} rigidity points {percentiles(jacobian_condition(J_rigid))}")
     return figures
 
 
