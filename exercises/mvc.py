@@ -35,10 +35,11 @@ PREV = np.array([2, 0, 1])
 ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
-#: Outside the cage the triangles' weights cancel: when sum |w| exceeds CANCELLATION
-#: times |sum w|, the triangles whose longest edge is below FAR_RATIO times their distance
-#: are integrated again with a FAR_ORDER x FAR_ORDER Gauss rule (see _mvc_chunk).
-CANCELLATION = 2.0
+#: The far field: a triangle whose longest edge is below FAR_RATIO times the distance to
+#: its nearest corner (seen under less than about 30 degrees) is integrated with a
+#: FAR_ORDER x FAR_ORDER Gauss rule instead of the closed form (see _mvc_chunk). The test
+#: is geometric on purpose: far away the closed form is too inaccurate to tell, from its
+#: own weights, where it is inaccurate.
 FAR_RATIO = 0.5
 FAR_ORDER = 10
 
@@ -166,10 +167,12 @@ def far_triangle_weights(E):
     16 - 2 |log10(theta)| digits for a triangle seen under the small angle theta (2 digits
     per decade of distance; chapter 1 measures it against 60-digit arithmetic), and the
     rewritten form of :func:`triangle_weights`, built for accuracy near the triangle's
-    plane, keeps fewer still far away. Outside the cage the cancellation between the
-    triangles of a closed surface magnifies what is lost by the distance over the cage's
-    size, one more digit per decade. Seen from far away, the triangle is a smooth integrand
-    and a fixed Gauss rule is exact to rounding.
+    plane, keeps fewer still far away (a relative error near 1e-3 at 1e4 cage sizes).
+    Outside the cage the cancellation between the triangles of a closed surface magnifies
+    what is lost by the distance over the cage's size, one more digit per decade. Seen
+    from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact to
+    rounding: for a longest edge below FAR_RATIO times the nearest corner's distance, the
+    10 x 10 rule's relative error is about 4e-15 (median), at any distance.
 
     ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
     (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors
@@ -179,18 +182,29 @@ def far_triangle_weights(E):
     Parameters
     ----------
     E : (k, 3, 3) float64
-        Corners minus the query point, for k triangles.
+        Corners minus the query point, for k triangles (no corner at the point).
 
     Returns
     -------
     w : (k, 3) float64
     """
-    bary, omega = FAR_RULE
-    X = np.einsum("qc,kcx->kqx", bary, E)                    # (k, q, 3) nodes - eta
+    # The integrand scales like 1 / length: integrate the triangle scaled by a power of two
+    # that brings its nearest corner to a distance in [1/2, 1), then scale back. |X|^4 then
+    # neither overflows nor underflows, however far the point or small the cage, and the
+    # scaling is exact: the corners shared by neighbouring triangles stay the same points,
+    # so the cage stays closed and its triangles' weights cancel as they should. (Dividing
+    # by the distance itself would round each triangle's corners differently, and that gap
+    # between the triangles costs digits in proportion to the squared distance.)
+    _, scale = np.frexp(_norm(E).min(axis=-1))                # (k,) exponents
+    E = np.ldexp(E, -scale[:, None, None])
     N = np.cross(E[:, 1] - E[:, 0], E[:, 2] - E[:, 0])       # (k, 3)
-    r2 = np.einsum("kqx,kqx->kq", X, X)
-    kernel = omega * np.einsum("kqx,kx->kq", X, N) / (r2 * r2)
-    return kernel @ bary                                      # (k, 3)
+    w = np.zeros((len(E), 3))
+    # One node at a time: the temporaries are (k, 3), not (k, q, 3).
+    for b, omega in zip(*FAR_RULE):
+        X = b[0] * E[:, 0] + b[1] * E[:, 1] + b[2] * E[:, 2]  # (k, 3) node - eta
+        r2 = np.einsum("kx,kx->k", X, X)
+        w += (omega * np.einsum("kx,kx->k", X, N) / (r2 * r2))[:, None] * b
+    return np.ldexp(w, -scale[:, None])
 
 
 # Exercise 1.3 (2 points): the weights of a point lying on the triangle
@@ -262,9 +276,11 @@ def mean_value_coordinates(P, V, F):
     determinant and ``pi - tau < ON_TRIANGLE_EPS``, tau the half perimeter of
     :func:`triangle_weights`), and everywhere else
     (:func:`triangle_weights` summed per vertex, then normalised). Process the points in
-    chunks so that memory stays bounded. (The reference also integrates small far
-    triangles by quadrature, :func:`far_triangle_weights`, where the weights of a point
-    outside the cage cancel: the graded tests do not require it.)
+    chunks so that memory stays bounded. Far from the cage the closed form loses digits
+    and the weights of a point outside cancel (the graded tests go to 1e6 cage sizes):
+    for every triangle whose longest edge is below ``FAR_RATIO`` times the distance to
+    its nearest corner, use the given :func:`far_triangle_weights` instead. Decide this
+    from the geometry, not from the closed form's weights: far away those are wrong.
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)

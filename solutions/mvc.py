@@ -355,6 +355,10 @@ def _mvc_chunk(P, V, F, S, vertex_tol):
     far = longest_edge < FAR_RATIO * d.min(axis=-1)
     w[far] = far_triangle_weights(E[far])
     W = (S.T @ w.reshape(k, -1).T).T                     # sum per cage vertex: (k, m)
+    # Far outside the cage the sum cancels (it is about distance / cage size times smaller
+    # than its terms), so the order of addition shows: in row-major order numpy adds each
+    # row pairwise, which loses less than the column-by-column order of the transpose.
+    W = np.ascontiguousarray(W)
     W /= W.sum(axis=1, keepdims=True)
 
     # On a cage triangle (in its plane, and the triangle covers half of the directions):

@@ -7,10 +7,10 @@ thresholds and the same order of special cases:
 1. on a cage vertex (``d_i < ON_VERTEX_EPS * cage_scale(V)``): the unit row ``e_i``;
 2. on a cage triangle (``|det| <= IN_PLANE_EPS`` and ``pi - h < ON_TRIANGLE_EPS``):
    that triangle's barycentric coordinates, nothing from the others;
-3. everywhere else: the numerically stable form of Ju et al.'s weights, summed per cage
-   vertex and normalised; a triangle whose plane holds the point (``|det| <=
-   IN_PLANE_EPS``) contributes nothing; and where the weights cancel (outside the cage),
-   the triangles that look small are integrated again by a Gauss rule.
+3. everywhere else: per triangle, a Gauss rule if it looks small (longest edge below
+   ``FAR_RATIO`` times its nearest corner's distance), else the numerically stable form
+   of Ju et al.'s weights, where a triangle whose plane holds the point (``|det| <=
+   IN_PLANE_EPS``) contributes nothing; summed per cage vertex and normalised.
 
 The reference is vectorised over (points, triangles, corners): clear, but it builds
 arrays of about 200 bytes per point-triangle pair and evaluates both sides of every
@@ -36,9 +36,9 @@ add. (Measured: one reciprocal per vertex, per ``q_i`` and per ``det`` instead o
 divisions a triangle gained 2-5% and moved the worst difference from the reference at the
 tests' hard points from 4.6e-13 to 6.3e-13, too close to 1e-12 for that gain.)
 
-Two functions differ in their last bits from the reference's: ``asin`` and the
-quadrature's sums (numpy's vectorised ``arcsin`` and the C library's disagree in the last
-bit for about one argument in ten). ``sin theta`` comes from the chords ``l = |a - b|``,
+One function differs in its last bits from the reference's: ``asin`` (numpy's vectorised
+``arcsin`` and the C library's disagree in the last bit for about one argument in ten).
+The quadrature adds its nodes in the reference's order. ``sin theta`` comes from the chords ``l = |a - b|``,
 ``k = |a + b|`` that give ``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate
 near pi.
 
@@ -64,8 +64,7 @@ from cagelab.fast.threads import numba_threads
 from cagelab.geometry.validate import as_cage, as_points, cage_scale
 
 __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
-           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "CANCELLATION", "FAR_RATIO",
-           "FAR_ORDER"]
+           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDER"]
 
 #: The reference's thresholds, repeated here (cagelab does not import solutions/);
 #: ``tests/tooling/test_fast_mvc.py`` checks that they are the same as in ``solutions/mvc.py``.
@@ -76,11 +75,9 @@ ON_VERTEX_EPS = 1e-12
 #: Below this value ``D_i`` is recomputed from the sine formula (the reference's choice).
 SMALL_ANGLE_SUM = 0.1
 
-#: The reference's far field: outside the cage the triangles' weights cancel; when
-#: sum |w| exceeds CANCELLATION times |sum w|, the triangles whose longest edge is below
-#: FAR_RATIO times their nearest corner's distance are integrated again by a
-#: FAR_ORDER x FAR_ORDER Gauss rule (:func:`_far_triangle_weights`).
-CANCELLATION = 2.0
+#: The reference's far field: a triangle whose longest edge is below FAR_RATIO times its
+#: nearest corner's distance is integrated by a FAR_ORDER x FAR_ORDER Gauss rule
+#: (:func:`_far_triangle_weights`) instead of the closed form, whatever the point.
 FAR_RATIO = 0.5
 FAR_ORDER = 10
 
@@ -228,28 +225,37 @@ def _is_far(E, d, i0, i1, i2):
 
 
 @njit(**_JIT)
-def _far_triangle_weights(E, i0, i1, i2, bary, omega):
+def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
     """The weights of one triangle by quadrature (solutions/mvc.py, far_triangle_weights):
     ``w_i = sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k}
     E_k`` (the point to the node), with ``N = (E_1 - E_0) x (E_2 - E_0)``. Seen from far
     away the triangle is a smooth integrand, and the rule is exact to rounding where the
     closed form loses two (Ju et al.'s formula as written) to three (the reference's
-    rewrite) digits per decade of distance, as chapter 1 measures. Returns (w0, w1, w2)."""
-    ax, ay, az = E[i1, 0] - E[i0, 0], E[i1, 1] - E[i0, 1], E[i1, 2] - E[i0, 2]
-    bx, by, bz = E[i2, 0] - E[i0, 0], E[i2, 1] - E[i0, 1], E[i2, 2] - E[i0, 2]
+    rewrite) digits per decade of distance, as chapter 1 measures.
+
+    As in the reference, the corners are first scaled by the power of two that brings the
+    nearest one to [1/2, 1) (exact, so neighbouring triangles keep sharing their corners,
+    and no power of the distance overflows), and the nodes are added in the reference's
+    order. Returns (w0, w1, w2)."""
+    _, e = math.frexp(min(d[i0], d[i1], d[i2]))
+    x0, y0, z0 = math.ldexp(E[i0, 0], -e), math.ldexp(E[i0, 1], -e), math.ldexp(E[i0, 2], -e)
+    x1, y1, z1 = math.ldexp(E[i1, 0], -e), math.ldexp(E[i1, 1], -e), math.ldexp(E[i1, 2], -e)
+    x2, y2, z2 = math.ldexp(E[i2, 0], -e), math.ldexp(E[i2, 1], -e), math.ldexp(E[i2, 2], -e)
+    ax, ay, az = x1 - x0, y1 - y0, z1 - z0
+    bx, by, bz = x2 - x0, y2 - y0, z2 - z0
     nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
     w0 = w1 = w2 = 0.0
     for k in range(omega.shape[0]):
         b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
-        x = b0 * E[i0, 0] + b1 * E[i1, 0] + b2 * E[i2, 0]
-        y = b0 * E[i0, 1] + b1 * E[i1, 1] + b2 * E[i2, 1]
-        z = b0 * E[i0, 2] + b1 * E[i1, 2] + b2 * E[i2, 2]
-        r2 = x * x + y * y + z * z
-        kernel = omega[k] * (x * nx + y * ny + z * nz) / (r2 * r2)
+        x = b0 * x0 + b1 * x1 + b2 * x2
+        y = b0 * y0 + b1 * y1 + b2 * y2
+        z = b0 * z0 + b1 * z1 + b2 * z2
+        r2 = (x * x + z * z) + y * y                          # np.einsum's order (_dot)
+        kernel = omega[k] * ((x * nx + z * nz) + y * ny) / (r2 * r2)
         w0 += kernel * b0
         w1 += kernel * b1
         w2 += kernel * b2
-    return w0, w1, w2
+    return math.ldexp(w0, -e), math.ldexp(w1, -e), math.ldexp(w2, -e)
 
 
 @njit(**_JIT)
@@ -271,9 +277,13 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
                 return
 
     _edge_quantities(U, edges, theta, sin_t, normal)
-    sum_w = sum_abs = 0.0
     for j in range(F.shape[0]):
         i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
+        # A triangle that looks small (it cannot hold the point): the Gauss rule, as the
+        # reference does, which computes the closed form too and then overwrites it.
+        if _is_far(E, d, i0, i1, i2):
+            w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, d, i0, i1, i2, bary, omega)
+            continue
         e0, e1, e2 = tri_edges[j, 0], tri_edges[j, 1], tri_edges[j, 2]   # edge opposite corner i
         th0, th1, th2 = theta[e0], theta[e1], theta[e2]
         st0, st1, st2 = sin_t[e0], sin_t[e1], sin_t[e2]
@@ -301,18 +311,6 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
                                           i0, i1, i2, normal, e0, e1, e2,
                                           tri_sign[j, 0], tri_sign[j, 1], tri_sign[j, 2])
         w[j, 0], w[j, 1], w[j, 2] = w0, w1, w2
-        sum_w += (w0 + w1) + w2
-        sum_abs += (abs(w0) + abs(w1)) + abs(w2)
-
-    # Far field (the reference's _mvc_chunk): where the weights cancel (outside the cage,
-    # a closed surface is seen from both sides), integrate the small-looking triangles
-    # again by quadrature. (The two sums above only feed this decision, so their order of
-    # addition is free.)
-    if sum_abs > CANCELLATION * abs(sum_w):
-        for j in range(F.shape[0]):
-            i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
-            if (w[j, 0] != 0.0 or w[j, 1] != 0.0 or w[j, 2] != 0.0) and _is_far(E, d, i0, i1, i2):
-                w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, i0, i1, i2, bary, omega)
 
     # Sum per cage vertex in triangle order, as the reference's sparse product does, then
     # normalise.

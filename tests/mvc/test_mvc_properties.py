@@ -101,7 +101,7 @@ def test_agrees_with_quadrature_of_the_integral(impl):
         check_close(f"[{name} cage] MVC = quadrature of the MVC integral", W, Q, 1e-9, points=P)
 
 
-@ex("1.4", points=1)
+@ex("1.4", points=0.5)
 def test_negative_inside_nonconvex_not_clamped(impl):
     """Inside a non-convex cage MVC take negative values (they are not clamped, and linear
     reproduction still holds there); inside the convex box they are all positive."""
@@ -118,7 +118,7 @@ def test_negative_inside_nonconvex_not_clamped(impl):
     check_all("positivity inside a convex cage", W > 0, W.min(axis=1), points=P)
 
 
-@ex("1.4", points=1)
+@ex("1.4", points=0.5)
 def test_similarity_invariance_and_orientation(impl):
     """Rotating, scaling and moving cage and points together leaves the coordinates
     unchanged (1e-12); so does reversing every triangle (MVC ignore orientation)."""
@@ -222,3 +222,29 @@ def test_accurate_near_face_planes(impl):
         W = mvc(impl, P, V, F)
         check_close("linear reproduction near face planes", (W @ V) / s, P / s, TOL, points=P)
     each_cage(test)
+
+
+#: Far field: the coordinates grow like the distance r (in cage sizes) and so does their
+#: rounding; the tolerance is FAR_TOL * r, 1e-10 at 1e3 cage sizes. (The reference is
+#: within 1e-15 r on the box, the L and the ant's cage; no float64 computation can be within
+#: a fixed 1e-10 at 1e6 sizes, where one coordinate's last bit is already 1e-10.)
+FAR_TOL = 1e-13
+
+
+@ex("1.4", points=1)
+def test_far_field(impl):
+    """1e3 to 1e6 cage sizes away from the box, the L and the ant's cage: partition of unity
+    and linear reproduction (relative to the distance) within 1e-13 times the distance in
+    cage sizes. The closed form alone loses digits there (see the hints of exercise 1.4)."""
+    D = np.random.default_rng(14).normal(size=(50, 3))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    for name in ["box", "L", "ant"]:
+        V, F = CAGES[name]
+        for r in [1e3, 1e4, 1e5, 1e6]:
+            distance = r * size(V)
+            P = V.mean(0) + distance * D
+            W = mvc(impl, P, V, F)
+            where = f"[{name} cage] {r:g} cage sizes away:"
+            check_close(f"{where} partition of unity", W.sum(axis=1), 1.0, FAR_TOL * r, points=P)
+            check_close(f"{where} linear reproduction (relative to the distance)", (W @ V - P) / distance, 0.0,
+                        FAR_TOL * r, points=P)

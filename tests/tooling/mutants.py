@@ -61,6 +61,14 @@ MVC_MUTANTS = [
     ("textbook Ju et al. weights (unstable near face planes)", "mvc", [
         ("REPLACE_BODY:triangle_weights", TEXTBOOK_TRIANGLE_WEIGHTS),
     ], ["test_accurate_near_face_planes"]),
+    ("closed form only, no quadrature far away", "mvc", [
+        ("    w[far] = far_triangle_weights(E[far])\n", ""),
+    ], ["test_far_field"]),
+    ("quadrature only where the closed form's weights cancel (the earlier reference)", "mvc", [
+        ("    w[far] = far_triangle_weights(E[far])\n",
+         "    far &= (np.abs(w).sum(axis=(1, 2)) > 2.0 * np.abs(w.sum(axis=(1, 2))))[:, None]\n"
+         "    w[far] = far_triangle_weights(E[far])\n"),
+    ], ["test_far_field"]),
 ]
 
 

@@ -19,13 +19,13 @@ def reproduction_error(ref, P, V, F):
 
 @pytest.mark.parametrize("name", list(CAGES))
 def test_far_away(ref, name):
-    """3 to 1000 cage sizes away: partition of unity and relative reproduction within
+    """3 to 1e6 cage sizes away: partition of unity and relative reproduction within
     2e-15 times the distance in cage sizes (the coordinates themselves grow like it)."""
     V, F = CAGES[name]
     D = np.random.default_rng(0).normal(size=(30, 3))
     D /= np.linalg.norm(D, axis=1, keepdims=True)
     s = np.linalg.norm(V.max(0) - V.min(0))
-    for r in (3, 10, 100, 1000):
+    for r in (3, 10, 100, 1e3, 1e4, 1e5, 1e6):
         P = V.mean(0) + r * s * D
         assert reproduction_error(ref, P, V, F) < max(1e-13, 2e-15 * r), r
 
