@@ -204,12 +204,12 @@ def far_triangle_weights(E):
     16 - 2 |log10(theta)| digits for a triangle seen under the small angle theta (2 digits
     per decade of distance; chapter 1 measures it against 60-digit arithmetic), and the
     rewritten form of :func:`triangle_weights`, built for accuracy near the triangle's
-    plane, keeps fewer still far away (a relative error near 1e-3 at 1e4 cage sizes).
+    plane, keeps fewer still far away (3 digits per decade, chapter 1).
     Outside the cage the cancellation between the triangles of a closed surface magnifies
     what is lost by the distance over the cage's size, one more digit per decade. Seen
     from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact to
-    rounding: for a longest edge below FAR_RATIO times the nearest corner's distance, the
-    10 x 10 rule's relative error is about 4e-15 (median), at any distance.
+    rounding for a longest edge below FAR_RATIO times the nearest corner's distance, at any
+    distance (chapter 1 measures it beside the closed forms).
 
     ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
     (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors

@@ -42,9 +42,10 @@ The quadrature adds its nodes in the reference's order. ``sin theta`` comes from
 ``k = |a + b|`` that give ``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate
 near pi.
 
-The time goes to the edges (two ``sqrt`` and the C library's ``atan2``, about a third of
-the total), the vertices and the arithmetic of the triangles: see
-``benchmarks/bench_mvc.py``.
+The time goes to the Gauss rule (100 nodes a triangle) of the triangles that look small,
+which are all of them from far away and about half of them from the ant's vertices inside
+its cage, then to the edges (two ``sqrt`` and the C library's ``atan2``), the vertices and
+the closed form of the near triangles: see ``benchmarks/bench_mvc.py``.
 
 Memory: the output (n, m) and, per thread, scratch of O(m + t) numbers. The threads
 (``prange``) share the points out; every point is computed by the same operations
