@@ -38,9 +38,9 @@ tests' hard points from 4.6e-13 to 6.3e-13, too close to 1e-12 for that gain.)
 
 One function differs in its last bits from the reference's: ``asin`` (numpy's vectorised
 ``arcsin`` and the C library's disagree in the last bit for about one argument in ten).
-The quadrature adds its nodes in the reference's order. ``sin theta`` comes from the chords ``l = |a - b|``,
-``k = |a + b|`` that give ``theta``, as in the reference: ``2 l k / (l^2 + k^2)``, accurate
-near pi.
+The quadrature adds its nodes in the reference's order. ``sin theta`` comes from the chords
+``l = |a - b|``, ``k = |a + b|`` that give ``theta``, as in the reference:
+``2 l k / (l^2 + k^2)``, accurate near pi.
 
 The time goes to the Gauss rule (100 nodes a triangle) of the triangles that look small,
 which are all of them from far away and about half of them from the ant's vertices inside

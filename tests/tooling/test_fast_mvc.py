@@ -1,7 +1,7 @@
 """The numba fast path ``cagelab.fast.mvc`` against the reference ``solutions/mvc.py``.
 
 The fast path computes the reference's formulas in the reference's order (the C library's
-asin and its own quadrature sums differ in the last bit), so the two agree to 1e-12
+asin differs in the last bit), so the two agree to 1e-12
 (max abs difference of the weights) everywhere the reference's own rounding does not get
 magnified: on every course cage, at the hard points (on and near vertices, edges
 and faces, in a face's plane outside it, inside, outside, up to 20 cage diagonals away),
