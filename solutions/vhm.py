@@ -165,11 +165,22 @@ def green_gradients(P, V, F):
     for rows in _chunks(n, t):
         E = V[F][None] - P[rows, None, None, :]                  # (k, t, 3, 3)
         g_phi, grad_psi[rows] = triangle_gradient_terms(E)
-        k = len(E)
-        summed = S.T @ g_phi.reshape(k, 3 * t, 3).transpose(1, 0, 2).reshape(3 * t, 3 * k)
-        grad_phi[rows] = summed.reshape(m, k, 3).transpose(1, 0, 2)
+        grad_phi[rows] = _sum_per_vertex(S, g_phi)
     return grad_phi, grad_psi
     ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _sum_per_vertex(S, terms):
+    """Add each triangle's corner terms (k, t, 3, ...) to the cage vertices with the (3t, m)
+    incidence matrix S: (k, m, ...)."""
+    k, t = terms.shape[:2]
+    tail = terms.shape[3:]
+    width = int(np.prod(tail, dtype=int))
+    columns = terms.reshape(k, 3 * t, width).transpose(1, 0, 2).reshape(3 * t, k * width)
+    summed = (S.T @ columns).reshape(S.shape[1], k, width).transpose(1, 0, 2)
+    return summed.reshape(k, S.shape[1], *tail)
+### END SOLUTION
 
 
 # Exercise 5.2 (4 points): Hessians of the Green coordinates, packed
@@ -299,9 +310,7 @@ def green_hessians(P, V, F):
     for rows in _chunks(n, t):
         E = V[F][None] - P[rows, None, None, :]
         h_phi, h_psi = triangle_hessian_terms(E)
-        k = len(E)
-        summed = S.T @ h_phi.reshape(k, 3 * t, 9).transpose(1, 0, 2).reshape(3 * t, 9 * k)
-        hess_phi[rows] = pack_hessian(summed.reshape(m, k, 3, 3).transpose(1, 0, 2, 3))
+        hess_phi[rows] = pack_hessian(_sum_per_vertex(S, h_phi))
         hess_psi[rows] = pack_hessian(h_psi)
     return hess_phi, hess_psi
     ### END SOLUTION

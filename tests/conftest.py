@@ -16,6 +16,7 @@ from cagelab.grading.exercises import ROOT
 from cagelab.geometry.inside import winding_number
 from cagelab.geometry.meshes import load_cage
 from cagelab.geometry.validate import CageError
+from cagelab.grading.checks import PropertyFailure
 
 
 def course_cages():
@@ -33,6 +34,17 @@ def course_cages():
 
 
 CAGES = course_cages()
+
+
+def each_cage(test, names=None):
+    """Run ``test(name, V, F)`` on every course cage (or those named); name the cage in a
+    failure."""
+    for name in names or CAGES:
+        V, F = CAGES[name]
+        try:
+            test(name, V, F)
+        except PropertyFailure as e:
+            raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
 def face_normals(V, F):

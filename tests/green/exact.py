@@ -40,8 +40,13 @@ def triangle_terms_exact(eta, corners):
 
 
 def _terms(eta, corners):
-    v = [_vec(c) for c in corners]
-    p = _vec(eta)
+    phi, psi, _ = terms_mp(_vec(eta), [_vec(c) for c in corners])
+    return np.array([float(x) for x in phi]), float(psi)
+
+
+def terms_mp(p, v):
+    """(phi (3 mpf), psi, omega) of the triangle v (three mp vectors) seen from p (an mp
+    vector), at the current precision: omega is the solid angle / 4 pi."""
     e = [_sub(vk, p) for vk in v]
     r = [_norm(ek) for ek in e]
     n2 = _cross(_sub(v[1], v[0]), _sub(v[2], v[0]))
@@ -62,8 +67,7 @@ def _terms(eta, corners):
         Q = [x + C * y for x, y in zip(Q, _cross(N, d))]
         J.append(_cross(e[b], e[a]))
         psi -= C * _dot(J[k], N)
-    phi = [_dot(Q, Jk) / twice_area for Jk in J]
-    return np.array([float(x) for x in phi]), float(psi)
+    return [_dot(Q, Jk) / twice_area for Jk in J], psi, omega
 
 
 def green_exact(eta, V, F):

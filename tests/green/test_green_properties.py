@@ -10,7 +10,7 @@ import pytest
 from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
 from cagelab.geometry.validate import CageError
 
-from ..conftest import CAGES, face_normals, inside_points, outside_points
+from ..conftest import CAGES, each_cage, face_normals, inside_points, outside_points
 from .exact import green_exact
 from .quadrature import green_by_quadrature
 
@@ -33,16 +33,6 @@ def size(V):
 def reproduce(phi, psi, V, F):
     """sum_i phi_i v_i + sum_j psi_j n_j with the tests' own unit outward normals."""
     return phi @ V + psi @ face_normals(V, F)
-
-
-def each_cage(test, names=None):
-    """Run ``test(name, V, F)`` on every cage (or those named); name the cage in a failure."""
-    for name in names or CAGES:
-        V, F = CAGES[name]
-        try:
-            test(name, V, F)
-        except PropertyFailure as e:
-            raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
 @ex("4.4", points=0.5)

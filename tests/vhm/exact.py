@@ -10,41 +10,16 @@ from __future__ import annotations
 import mpmath
 import numpy as np
 
-from ..green.exact import DIGITS, _cross, _dot, _norm, _sub
+from ..green.exact import DIGITS, terms_mp
 
 STEP_GRADIENT, STEP_HESSIAN = mpmath.mpf("1e-12"), mpmath.mpf("1e-10")
-
-
-def _triangle(p, v):
-    """(phi (3 mpf), psi, omega) of the triangle v (three mp vectors) seen from p (mp vector)."""
-    e = [_sub(vk, p) for vk in v]
-    r = [_norm(ek) for ek in e]
-    n2 = _cross(_sub(v[1], v[0]), _sub(v[2], v[0]))
-    twice_area = _norm(n2)
-    N = [c / twice_area for c in n2]
-    det = _dot(e[0], _cross(e[1], e[2]))
-    den = r[0] * r[1] * r[2] + _dot(e[0], e[1]) * r[2] + _dot(e[0], e[2]) * r[1] + _dot(e[1], e[2]) * r[0]
-    omega = 2 * mpmath.atan2(det, den) / (4 * mpmath.pi)
-    Q = [-omega * c for c in N]
-    psi = -omega * _dot(e[0], N)
-    J = []
-    for k in range(3):
-        a, b = (k + 1) % 3, (k + 2) % 3
-        d = _sub(v[a], v[b])
-        length = _norm(d)
-        R = r[a] + r[b]
-        C = mpmath.log((R + length) / (R - length)) / (4 * mpmath.pi * length)
-        Q = [x + C * y for x, y in zip(Q, _cross(N, d))]
-        J.append(_cross(e[b], e[a]))
-        psi -= C * _dot(J[k], N)
-    return [_dot(Q, Jk) / twice_area for Jk in J], psi, omega
 
 
 def _cage_values(p, V, F):
     """(phi (m mpf), psi (t mpf), omega (t mpf)) of the whole cage at p."""
     phi, psi, omega = [mpmath.mpf(0)] * len(V), [], []
     for tri in F:
-        t_phi, t_psi, t_omega = _triangle(p, [V[i] for i in tri])
+        t_phi, t_psi, t_omega = terms_mp(p, [V[i] for i in tri])
         for i, x in zip(tri, t_phi):
             phi[i] += x
         psi.append(t_psi)

@@ -12,7 +12,7 @@ import pytest
 
 from cagelab.grading.checks import PropertyFailure, call, check_close, check_shape
 
-from ..conftest import CAGES, face_normals, inside_points, outside_points
+from ..conftest import CAGES, each_cage, face_normals, inside_points, outside_points
 from .exact import derivatives_exact
 
 ex = pytest.mark.exercise
@@ -44,15 +44,6 @@ def hessians(impl, P, V, F):
     check_shape(f"{what}: hess_phi (packed xx, yy, xy, xz, yz)", h_phi, (len(P), len(V), 5))
     check_shape(f"{what}: hess_psi (packed xx, yy, xy, xz, yz)", h_psi, (len(P), len(F), 5))
     return h_phi, h_psi
-
-
-def each_cage(test, names=None):
-    for name in names or CAGES:
-        V, F = CAGES[name]
-        try:
-            test(name, V, F)
-        except PropertyFailure as e:
-            raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
 def near_edges_and_corners(V, F):

@@ -13,21 +13,12 @@ import pytest
 from cagelab.grading.checks import PropertyFailure, call, check_all, check_close
 from cagelab.geometry.validate import CageError
 
-from ..conftest import CAGES, inside_points, outside_points
+from ..conftest import CAGES, each_cage, inside_points, outside_points
 from .helpers import Energy, constraint_points, rigid_motion, size, solve
 from .test_vhm_rotation import random_rotations
 
 ex = pytest.mark.exercise
 SOLVER_CAGES = ["box", "L", "bar", "ant"]
-
-
-def each_cage(test, names=SOLVER_CAGES):
-    for name in names:
-        V, F = CAGES[name]
-        try:
-            test(name, V, F)
-        except PropertyFailure as e:
-            raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
 def setup(impl, V, F, seed=0, **weights):
@@ -135,7 +126,7 @@ def test_identity(impl):
         check_close("targets at rest give the identity", mapped(impl, P, V, F, A, B) / size(V), P / size(V),
                     1e-9, points=P)
         check_all("the identity has zero energy (below 1e-18)", energies < 1e-18, energies)
-    each_cage(test)
+    each_cage(test, SOLVER_CAGES)
 
 
 @ex("5.5", points=1)
