@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -52,25 +51,27 @@ def _check(args):
 
 
 def _grade(args):
-    from cagelab.grading.run import (failed_submission, find_submissions, gradescope_results,
-                                        run_tests, score, write_gradebook)
+    from cagelab.grading.run import find_submissions, grade_submission, write_atomically, write_gradebook
+    from cagelab.grading.sandbox import Limits, sandbox_problem
+    worker = "unsafe" if args.unsafe else "sandbox"
+    if not args.unsafe:
+        problem = sandbox_problem()
+        if problem:
+            print(f"cagelab grade: the sandbox for student code cannot be made here: {problem}.\n"
+                  "Refusing to run submissions without it; --unsafe grades anyway and marks every "
+                  "result \"not isolated\".", file=sys.stderr)
+            return 2
+    limits = Limits(memory_mb=args.memory, cpu_seconds=args.timeout, call_seconds=args.call_timeout)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    graded = {}
+    graded, reasons = {}, {}
     for name, directory in find_submissions(args.submissions).items():
+        payload, graded[name], reasons[name] = grade_submission(
+            directory, hidden=not args.no_hidden, timeout=args.timeout, worker=worker, limits=limits)
         (out / name).mkdir(exist_ok=True)
-        try:
-            results = run_tests(directory, hidden=not args.no_hidden, timeout=args.timeout)
-            payload = gradescope_results(results) if results else failed_submission("no graded test ran", directory)
-        except (RuntimeError, subprocess.TimeoutExpired) as e:
-            # A submission that kills or hangs the test process gets zero, with the reason,
-            # and the class's grading goes on.
-            reason = f"timed out after {args.timeout:g} s" if isinstance(e, subprocess.TimeoutExpired) else str(e)
-            results, payload = [], failed_submission(reason, directory)
-        (out / name / "results.json").write_text(json.dumps(payload, indent=1))
-        graded[name] = score(results)
+        write_atomically(out / name / "results.json", json.dumps(payload, indent=1))
         print(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> {out / name / 'results.json'}")
-    write_gradebook(out / "gradebook.csv", graded)
+    write_gradebook(out / "gradebook.csv", graded, reasons)
     print(f"gradebook: {out / 'gradebook.csv'}")
     return 0
 
@@ -108,6 +109,11 @@ def main(argv=None):
     p.add_argument("--out", default="grades", help="output directory (default: grades/)")
     p.add_argument("--no-hidden", action="store_true", help="leave the hidden tests out")
     p.add_argument("--timeout", type=float, default=900, help="seconds allowed per submission (default 900)")
+    p.add_argument("--call-timeout", type=float, default=120,
+                   help="seconds allowed per call into student code (default 120)")
+    p.add_argument("--memory", type=int, default=4096, help="memory limit of student code in MB (default 4096)")
+    p.add_argument("--unsafe", action="store_true",
+                   help="grade even where the sandbox cannot be made (results say \"not isolated\")")
     p.set_defaults(run=_grade)
 
     p = sub.add_parser("release", help="write the student version of the course")

@@ -6,12 +6,19 @@
   run a submission in a separate process without touching the tests.
 * ``@pytest.mark.exercise("1.2", points=1)`` makes a test graded.
 * ``--cagelab-report FILE`` writes the graded outcomes as JSON for ``cagelab check/grade``.
+* ``--cagelab-worker sandbox|unsafe`` (grading): ``impl`` becomes a proxy, and student code
+  runs only in a worker process (sandboxed, or not with ``unsafe``), never in this one; see
+  :mod:`cagelab.grading.remote`. Without it (``cagelab check``, the course's own tests) the
+  implementation is imported here, for speed and real tracebacks.
+* ``--cagelab-collect FILE`` (with ``--collect-only``) writes the graded tests that exist,
+  so that the grader knows what should have run.
 """
 from __future__ import annotations
 
 import importlib
 import json
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -26,6 +33,14 @@ def pytest_addoption(parser):
                     help="implementation directory to test (default: solutions/)")
     group.addoption("--cagelab-report", default=None, metavar="FILE",
                     help="write graded test outcomes as JSON to FILE")
+    group.addoption("--cagelab-collect", default=None, metavar="FILE",
+                    help="write the graded tests collected as JSON to FILE")
+    group.addoption("--cagelab-worker", default=None, choices=["sandbox", "unsafe"],
+                    help="run the implementation in a worker process (sandboxed or not)")
+    group.addoption("--cagelab-call-timeout", type=float, default=120.0, metavar="SECONDS",
+                    help="time allowed for one call into the worker (default 120 s)")
+    group.addoption("--cagelab-memory", type=int, default=4096, metavar="MB",
+                    help="address-space limit of the worker (default 4096 MB)")
 
 
 def pytest_configure(config):
@@ -61,11 +76,37 @@ class Implementation:
 @pytest.fixture(scope="session")
 def impl(request):
     """The implementation under test (``--impl DIR``, default the reference, or exercises/
-    in a student's copy)."""
-    directory = request.config.getoption("--impl")
+    in a student's copy); a proxy into the worker when grading (``--cagelab-worker``)."""
+    config = request.config
+    directory = config.getoption("--impl")
     if directory is None:       # the reference; a student's copy of the course has none
         directory = ROOT / "solutions" if (ROOT / "solutions").is_dir() else ROOT / "exercises"
-    return Implementation(directory)
+    mode = config.getoption("--cagelab-worker")
+    if mode is None:
+        yield Implementation(directory)
+        return
+    from cagelab.grading.remote import RemoteImplementation
+    from cagelab.grading.sandbox import Limits
+    limits = Limits(memory_mb=config.getoption("--cagelab-memory"),
+                    call_seconds=config.getoption("--cagelab-call-timeout"))
+    remote = RemoteImplementation(directory, mode, limits)
+    try:
+        yield remote
+    finally:
+        remote.close()
+        shutil.rmtree(remote.staging, ignore_errors=True)
+
+
+def pytest_runtest_setup(item):
+    """Tell the worker proxy which test runs (a failed call fails only the rest of its test;
+    hidden tests get a worker of their own)."""
+    if item.config.getoption("--cagelab-worker"):
+        from cagelab.grading import remote
+        remote.current_test[:] = [item.nodeid, _is_hidden(item)]
+
+
+def _is_hidden(item):
+    return "hidden" in Path(str(item.fspath)).stem
 
 
 def _exercise(item):
@@ -82,7 +123,10 @@ def _message(report):
     crash = getattr(report.longrepr, "reprcrash", None)
     if crash is not None:
         # "PropertyFailure: partition of unity fails ..." -> the sentence only
-        return re.sub(r"^[\w.]*PropertyFailure: ", "", crash.message)
+        message = re.sub(r"^[\w.]*(PropertyFailure|Failed): ", "", crash.message)
+        # hypothesis appends the test's call (its source's names): the student needs the values
+        # already in the message, not the test's signature
+        return re.split(r"\n(?:Failing test case|Falsifying example):", message)[0]
     return str(report.longrepr).strip().splitlines()[-1] if report.longrepr else ""
 
 
@@ -110,9 +154,30 @@ def pytest_runtest_makereport(item, call):
         "passed": bool(report.passed and not getattr(report, "wasxfail", False)),
         "skipped": bool(report.skipped),
         "message": "" if report.passed else _message(report),
-        "hidden": "hidden" in Path(str(item.fspath)).stem,
-        "doc": (item.function.__doc__ or "").strip().splitlines()[0] if getattr(item, "function", None) and item.function.__doc__ else "",
+        "hidden": _is_hidden(item),
+        "doc": _doc(item),
     })
+
+
+def _doc(item):
+    """The first line of a test's docstring (what it checks), or ""."""
+    function = getattr(item, "function", None)
+    doc = (getattr(function, "__doc__", None) or "").strip()
+    return doc.splitlines()[0] if doc else ""
+
+
+def pytest_collection_finish(session):
+    """With ``--cagelab-collect``: every graded test that exists, whether it runs or not."""
+    path = session.config.getoption("--cagelab-collect")
+    if not path:
+        return
+    graded = []
+    for item in session.items:
+        mark = _exercise(item)
+        if mark is not None:
+            graded.append({"nodeid": item.nodeid, "name": item.name, "exercise": mark[0],
+                           "points": mark[1], "hidden": _is_hidden(item), "doc": _doc(item)})
+    Path(path).write_text(json.dumps(graded, indent=1))
 
 
 def pytest_sessionfinish(session, exitstatus):

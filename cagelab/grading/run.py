@@ -1,11 +1,15 @@
 """Run the autograder on an implementation directory and turn the outcome into scores.
 
-Each run is a separate ``python -m pytest`` process: student code never runs inside the
-grader's own process, and a later sandbox can wrap this one call.
+Each run is a separate ``python -m pytest`` process (the test process). When grading, that
+process imports no student code: ``impl`` is a proxy into a sandboxed worker
+(:mod:`cagelab.grading.remote`). The graded tests that should run are collected from the
+test files beforehand, so that a run cut short cannot look complete.
 """
 from __future__ import annotations
 
 import csv
+import functools
+import io
 import json
 import os
 import subprocess
@@ -15,16 +19,49 @@ from collections import OrderedDict
 from pathlib import Path
 
 from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises
+from cagelab.grading.sandbox import Limits
 
-__all__ = ["run_tests", "score", "format_table", "gradescope_results", "failed_submission",
-           "write_gradebook", "find_submissions"]
+__all__ = ["run_tests", "grade_directory", "expected_tests", "score", "format_table", "gradescope_results", "failed_submission",
+           "write_gradebook", "find_submissions", "grade_submission", "write_atomically"]
 
 
 def _chapter_test_dirs(chapters):
     return [ROOT / "tests" / c for c in chapters if (ROOT / "tests" / c).is_dir()]
 
 
-def run_tests(impl_dir, chapters=None, hidden=True, timeout=1800):
+def _pytest_command(dirs, hidden):
+    cmd = [sys.executable, "-m", "pytest", *map(str, dirs), "-q", "-p", "no:cacheprovider",
+           "-p", "no:randomly", "--no-header", "-W", "ignore"]
+    return cmd + ([] if hidden else ["--ignore-glob=*_hidden.py"])
+
+
+def _environment():
+    return dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
+
+
+@functools.lru_cache(maxsize=None)
+def _collect(chapters, hidden):
+    """The graded tests of ``chapters`` as collected from the test files (not from a run):
+    the records a complete run must report."""
+    dirs = _chapter_test_dirs(chapters)
+    if not dirs:
+        return ()
+    with tempfile.TemporaryDirectory() as tmp:
+        listing = Path(tmp) / "collected.json"
+        proc = subprocess.run([*_pytest_command(dirs, hidden), "--collect-only", "--cagelab-collect",
+                               str(listing)], cwd=ROOT, capture_output=True, text=True, env=_environment())
+        if not listing.exists():
+            raise RuntimeError(f"the graded tests could not be collected (exit {proc.returncode}):\n"
+                               f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+        return tuple(json.loads(listing.read_text()))
+
+
+def expected_tests(chapters, hidden=True):
+    """Records (passed False, no message) of every graded test of ``chapters``."""
+    return [dict(r, passed=False, skipped=False, message="") for r in _collect(tuple(chapters), hidden)]
+
+
+def run_tests(impl_dir, chapters=None, hidden=True, timeout=1800, worker=None, limits=None):
     """Grade ``impl_dir``; return the list of graded test records (see plugin.py).
 
     Parameters
@@ -35,25 +72,72 @@ def run_tests(impl_dir, chapters=None, hidden=True, timeout=1800):
         Chapter modules to grade (default: those present in ``impl_dir``).
     hidden : bool
         Include the hidden tests (``*_hidden.py``), as the instructor's grading does.
+    worker : None, "sandbox" or "unsafe"
+        None imports the implementation into the test process (``cagelab check``); otherwise
+        it runs in a worker process, sandboxed or not (:mod:`cagelab.grading.sandbox`).
+    limits : sandbox.Limits, optional
+        The worker's resource and per-call time limits.
+    """
+    return grade_directory(impl_dir, chapters, hidden, timeout, worker, limits)["results"]
+
+
+def grade_directory(impl_dir, chapters=None, hidden=True, timeout=1800, worker=None, limits=None):
+    """``{"results": records, "reason": why the run was incomplete or ""}``.
+
+    Every graded test collected from the chapters' files has a record: one the run did not
+    report (the run was cut short, timed out or crashed) is failed with the reason.
     """
     impl_dir = Path(impl_dir).resolve()
     if chapters is None:
         chapters = [c for c in CHAPTER_MODULES if (impl_dir / f"{c}.py").exists()]
     dirs = _chapter_test_dirs(chapters)
     if not dirs:
-        return []
+        return {"results": [], "reason": ""}
+    expected = expected_tests(chapters, hidden)
+    reported, reason = _run_pytest(impl_dir, dirs, hidden, timeout, worker, limits)
+    by_id = {r["nodeid"]: r for r in reported}
+    results = []
+    for record in expected:
+        got = by_id.get(record["nodeid"])
+        if got is None:
+            why = reason or "the test run ended before this test"
+            results.append(dict(record, message=f"this test did not run: {why}"))
+        else:
+            results.append(dict(record, passed=bool(got["passed"]), skipped=bool(got["skipped"]),
+                                message=got["message"]))
+    return {"results": results, "reason": reason}
+
+
+def _run_pytest(impl_dir, dirs, hidden, timeout, worker, limits):
+    """``(records reported by the test process, reason it stopped early or "")``."""
     with tempfile.TemporaryDirectory() as tmp:
         report = Path(tmp) / "report.json"
-        cmd = [sys.executable, "-m", "pytest", *map(str, dirs), "--impl", str(impl_dir),
-               "--cagelab-report", str(report), "-q", "-p", "no:cacheprovider",
-               "-p", "no:randomly", "--no-header", "-W", "ignore"]
-        if not hidden:
-            cmd += ["--ignore-glob=*_hidden.py"]
-        env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
-        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout, env=env)
+        cmd = [*_pytest_command(dirs, hidden), "--impl", str(impl_dir), "--cagelab-report", str(report)]
+        if worker is not None:
+            limits = limits or Limits()
+            # plain asserts: a failure message never quotes the test's source
+            cmd += ["--cagelab-worker", worker, "--assert=plain",
+                    "--cagelab-call-timeout", str(limits.call_seconds),
+                    "--cagelab-memory", str(limits.memory_mb)]
+        try:
+            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout,
+                                  env=_environment())
+        except subprocess.TimeoutExpired:
+            return _read_report(report), f"the run was stopped after the time limit of {timeout:g} s"
         if not report.exists():
-            raise RuntimeError(f"the autograder did not run (exit {proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
-        return json.loads(report.read_text())
+            if worker is None:
+                raise RuntimeError(f"the autograder did not run (exit {proc.returncode}):\n"
+                                   f"{proc.stdout}\n{proc.stderr}")
+            return [], f"the test process ended without a report (exit {proc.returncode})"
+        return _read_report(report), ""
+
+
+def _read_report(path):
+    try:
+        records = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return []
+    return records if isinstance(records, list) else []
 
 
 def score(results, chapters=None):
@@ -123,19 +207,61 @@ def failed_submission(reason, impl_dir=None):
             "tests": []}
 
 
-def write_gradebook(path, graded):
-    """CSV with one row per submission: name, one column per exercise, total.
+def grade_submission(directory, hidden=True, timeout=900, worker="sandbox", limits=None):
+    """Grade one submission as an instructor does: ``(results.json payload, score table,
+    reason)``, where ``reason`` says why the run was incomplete ("" when it was not).
 
-    ``graded``: {submission name: score table (see :func:`score`)}.
+    The payload is built here, in the grader, from the records of the expected tests; with
+    ``worker="unsafe"`` it says "not isolated".
     """
+    chapters = [c for c in CHAPTER_MODULES if (Path(directory) / f"{c}.py").exists()]
+    try:
+        graded = grade_directory(directory, chapters, hidden, timeout, worker, limits)
+        results, reason = graded["results"], graded["reason"]
+    except (RuntimeError, OSError) as e:        # e.g. a submission too large to stage
+        reason = str(e)
+        results = [dict(r, message=f"this test did not run: {reason}") for r in expected_tests(chapters, hidden)]
+    payload = gradescope_results(results) if results else failed_submission(reason or "no graded test ran", directory)
+    notes = []
+    if reason:
+        notes.append(f"The autograder could not run every test: {reason}")
+    if worker == "unsafe":
+        notes.append("not isolated: graded with --unsafe, student code ran without the sandbox")
+    if notes:
+        payload["output"] = "\n".join([*notes, payload.get("output", "")]).strip()
+    return payload, score(results, chapters), "; ".join(notes)
+
+
+def write_atomically(path, text):
+    """Write ``text`` to ``path`` through a temporary file and a rename: a reader (or an
+    interrupted run) sees the old file or the new one, never half of one."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w", newline="") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_gradebook(path, graded, reasons=None):
+    """CSV with one row per submission: name, one column per exercise, total, max and the
+    reason a submission's run was incomplete (empty when it was not).
+
+    ``graded``: {submission name: score table (see :func:`score`)}; ``reasons``: {name: str}.
+    """
+    reasons = reasons or {}
     exercises = list(OrderedDict.fromkeys(e for table in graded.values() for e in table))
-    with open(path, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(["submission", *[f"exercise {e}" for e in exercises], "total", "max"])
-        for name, table in graded.items():
-            pts = [table[e]["points"] if e in table else 0.0 for e in exercises]
-            mx = sum(table[e]["max_points"] for e in table)
-            writer.writerow([name, *[f"{p:g}" for p in pts], f"{sum(pts):g}", f"{mx:g}"])
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    writer.writerow(["submission", *[f"exercise {e}" for e in exercises], "total", "max", "reason"])
+    for name, table in graded.items():
+        pts = [table[e]["points"] if e in table else 0.0 for e in exercises]
+        mx = sum(table[e]["max_points"] for e in table)
+        writer.writerow([name, *[f"{p:g}" for p in pts], f"{sum(pts):g}", f"{mx:g}", reasons.get(name, "")])
+    write_atomically(path, buffer.getvalue())
 
 
 def find_submissions(paths):

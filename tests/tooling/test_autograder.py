@@ -1,6 +1,7 @@
 """Tests of the autograder itself: the stubs score zero, the reference full marks, every
 collected wrong implementation loses the points of the property it breaks, and the
-points add up to what each exercise announces."""
+points add up to what each exercise announces. Everything is graded as submissions are:
+through the sandboxed worker, the test process importing no implementation."""
 import os
 import shutil
 from concurrent.futures import ThreadPoolExecutor
@@ -33,7 +34,8 @@ def gradings(tmp_path_factory):
     with ThreadPoolExecutor(max_workers=2) as pool:
         # Mutants are graded on their own chapter's visible tests; the reference and the
         # stubs on every chapter, hidden tests included.
-        futures = {name: pool.submit(run_tests, d, chapters, hidden=name in ("reference", "stubs"))
+        futures = {name: pool.submit(run_tests, d, chapters, hidden=name in ("reference", "stubs"),
+                                   worker="sandbox")
                    for name, (d, chapters) in jobs.items()}
         return {name: f.result() for name, f in futures.items()}
 

@@ -133,8 +133,8 @@ def test_the_release_works_for_a_student(tmp_path):
 
 
 def test_grading_survives_broken_submissions(tmp_path):
-    """A submission that does not import, one that kills the test process and one that
-    hangs get zero with the reason; the others are still graded."""
+    """A submission that does not import, one that kills its worker and one that hangs get
+    zero with the reason (and keep their max score); the others are still graded."""
     cls = tmp_path / "class"
     (cls / "good").mkdir(parents=True)                   # chapter 1 only: quick to grade
     shutil.copy(ROOT / "solutions" / "mvc.py", cls / "good" / "mvc.py")
@@ -156,5 +156,9 @@ def test_grading_survives_broken_submissions(tmp_path):
     for name in ["syntax", "exits", "hangs"]:
         assert results[name]["score"] == 0 and results[name]["max_score"] == total, name
     assert "SyntaxError" in json.dumps(results["syntax"])
-    assert "could not run" in results["exits"]["output"]
-    assert "timed out" in results["hangs"]["output"]
+    # the submission kills its worker, not the test process: every test says so
+    assert all("exited with status 3" in t["output"] for t in results["exits"]["tests"])
+    assert "time limit of 5 s" in results["hangs"]["output"]
+    assert all("did not run" in t["output"] for t in results["hangs"]["tests"])
+    rows = {r["submission"]: r for r in csv.DictReader(open(tmp_path / "grades" / "gradebook.csv"))}
+    assert rows["hangs"]["max"] == f"{total:g}" and "time limit" in rows["hangs"]["reason"]
