@@ -38,7 +38,7 @@ def _sync(args):
 
 
 def _check(args):
-    from cagelab.grading.run import format_table, run_tests, score
+    from cagelab.grading.run import collection_errors, format_table, run_tests, score
     directory = Path(args.directory or ROOT / "exercises")
     chapters = [args.chapter] if args.chapter else None
     results = run_tests(directory, chapters=chapters, hidden=False)
@@ -47,7 +47,13 @@ def _check(args):
         return 1
     print(f"Checking {directory} (visible tests; grading adds hidden ones)\n")
     print(format_table(score(results)))
-    return 0 if all(r["passed"] for r in results) else 1
+    chapters = sorted({r["nodeid"].split("/")[1] for r in results})
+    errors = collection_errors(chapters, hidden=False)
+    if errors:
+        print("\nTest files that could not be loaded (their checks are missing above):")
+        for e in errors:
+            print(f"- {e['path']}: {e['message']}")
+    return 0 if all(r["passed"] for r in results) and not errors else 1
 
 
 def _grade(args):

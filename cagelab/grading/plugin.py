@@ -166,6 +166,17 @@ def _doc(item):
     return doc.splitlines()[0] if doc else ""
 
 
+def pytest_collectreport(report):
+    """Remember test files that cannot be loaded: their tests are missing from the listing."""
+    if report.failed:
+        crash = getattr(report.longrepr, "reprcrash", None)
+        line = crash.message if crash is not None else str(report.longrepr).strip().splitlines()[-1]
+        _COLLECT_ERRORS.append({"path": report.nodeid, "message": line.splitlines()[-1]})
+
+
+_COLLECT_ERRORS = []
+
+
 def pytest_collection_finish(session):
     """With ``--cagelab-collect``: every graded test that exists, whether it runs or not."""
     path = session.config.getoption("--cagelab-collect")
@@ -177,7 +188,7 @@ def pytest_collection_finish(session):
         if mark is not None:
             graded.append({"nodeid": item.nodeid, "name": item.name, "exercise": mark[0],
                            "points": mark[1], "hidden": _is_hidden(item), "doc": _doc(item)})
-    Path(path).write_text(json.dumps(graded, indent=1))
+    Path(path).write_text(json.dumps({"tests": graded, "errors": _COLLECT_ERRORS}, indent=1))
 
 
 def pytest_sessionfinish(session, exitstatus):

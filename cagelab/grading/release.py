@@ -1,5 +1,7 @@
 """The student version of the course: no solutions/, no hidden tests, no tests of the
-course tooling, and notebooks without the cells tagged ``solution``."""
+course tooling, no compiled fast paths (``cagelab/fast/``, complete versions of the
+reference), notebooks without the cells tagged ``solution``, and a README that speaks to
+students (no grading of classes, no instructions for the course's developers)."""
 from __future__ import annotations
 
 import shutil
@@ -13,7 +15,8 @@ from cagelab.grading.exercises import ROOT, out_of_date
 __all__ = ["release"]
 
 #: Paths (relative to the course root) that never reach students.
-EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci"}
+EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci",
+                 "cagelab/fast"}
 EXCLUDED_GLOBS = ["tests/**/*_hidden.py"]
 SOLUTION_TAG = "solution"
 
@@ -67,5 +70,34 @@ def release(out, root=ROOT):
         shutil.copy2(src, dst)
         if dst.suffix == ".ipynb":
             strip_solution_cells(dst)
+        if rel.as_posix() == "README.md":
+            dst.write_text(student_readme(src.read_text()))
         written.append(rel)
     return written
+
+
+#: Sections of README.md that are the instructors' and developers' business.
+INSTRUCTOR_SECTIONS = ("For instructors", "Adding a chapter", "Layout")
+
+STUDENT_LAYOUT = """## Layout
+
+```
+chapters/        the book: one notebook per chapter (`make lab` opens them)
+exercises/       your code: one module per chapter, with stubs to fill in
+tests/           the checks that `cagelab check` runs on exercises/
+lectures/        the slide decks
+cagelab/         the course's library (meshes and cages, plotting, the `cagelab` command)
+```
+"""
+
+
+def student_readme(text):
+    """README.md without the sections for instructors and developers, with a layout of the
+    student's copy instead."""
+    kept, skipping = [], False
+    for line in text.splitlines(keepends=True):
+        if line.startswith("## "):
+            skipping = line[3:].strip().startswith(INSTRUCTOR_SECTIONS)
+        if not skipping:
+            kept.append(line)
+    return "".join(kept).rstrip() + "\n\n" + STUDENT_LAYOUT

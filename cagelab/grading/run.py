@@ -19,9 +19,10 @@ from collections import OrderedDict
 from pathlib import Path
 
 from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises
+from cagelab.grading.forbidden import charged_exercises
 from cagelab.grading.sandbox import Limits
 
-__all__ = ["run_tests", "grade_directory", "expected_tests", "score", "format_table", "gradescope_results", "failed_submission",
+__all__ = ["run_tests", "grade_directory", "expected_tests", "collection_errors", "score", "format_table", "gradescope_results", "failed_submission",
            "write_gradebook", "find_submissions", "grade_submission", "write_atomically"]
 
 
@@ -31,7 +32,10 @@ def _chapter_test_dirs(chapters):
 
 def _pytest_command(dirs, hidden):
     cmd = [sys.executable, "-m", "pytest", *map(str, dirs), "-q", "-p", "no:cacheprovider",
-           "-p", "no:randomly", "--no-header", "-W", "ignore"]
+           "-p", "no:randomly", "--no-header", "-W", "ignore",
+           # a test file that cannot be imported (the student copy has no cagelab/fast/) costs
+           # its own tests, not the whole run
+           "--continue-on-collection-errors"]
     return cmd + ([] if hidden else ["--ignore-glob=*_hidden.py"])
 
 
@@ -45,7 +49,7 @@ def _collect(chapters, hidden):
     the records a complete run must report."""
     dirs = _chapter_test_dirs(chapters)
     if not dirs:
-        return ()
+        return (), ()
     with tempfile.TemporaryDirectory() as tmp:
         listing = Path(tmp) / "collected.json"
         proc = subprocess.run([*_pytest_command(dirs, hidden), "--collect-only", "--cagelab-collect",
@@ -53,12 +57,18 @@ def _collect(chapters, hidden):
         if not listing.exists():
             raise RuntimeError(f"the graded tests could not be collected (exit {proc.returncode}):\n"
                                f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
-        return tuple(json.loads(listing.read_text()))
+        listed = json.loads(listing.read_text())
+        return tuple(listed["tests"]), tuple(listed["errors"])
 
 
 def expected_tests(chapters, hidden=True):
     """Records (passed False, no message) of every graded test of ``chapters``."""
-    return [dict(r, passed=False, skipped=False, message="") for r in _collect(tuple(chapters), hidden)]
+    return [dict(r, passed=False, skipped=False, message="") for r in _collect(tuple(chapters), hidden)[0]]
+
+
+def collection_errors(chapters, hidden=True):
+    """``[{"path", "message"}]``: the test files of ``chapters`` that cannot be loaded."""
+    return list(_collect(tuple(chapters), hidden)[1])
 
 
 def run_tests(impl_dir, chapters=None, hidden=True, timeout=1800, worker=None, limits=None):
@@ -105,7 +115,29 @@ def grade_directory(impl_dir, chapters=None, hidden=True, timeout=1800, worker=N
         else:
             results.append(dict(record, passed=bool(got["passed"]), skipped=bool(got["skipped"]),
                                 message=got["message"]))
+    charges = forbidden_charges(impl_dir, chapters)
+    results = [dict(r, passed=False, message=charges[r["exercise"]]) if r["exercise"] in charges else r
+               for r in results]
     return {"results": results, "reason": reason}
+
+
+def forbidden_charges(impl_dir, chapters):
+    """{exercise id: message} of the exercises whose code uses a call its chapter forbids
+    (see :mod:`cagelab.grading.forbidden`), read from the submission's regular files."""
+    charges = {}
+    for chapter in chapters:
+        path = Path(impl_dir) / f"{chapter}.py"
+        if path.is_symlink() or not path.is_file():
+            continue
+        source = path.read_text(errors="replace")
+        charges.update(charged_exercises(chapter, source, _chapter_exercises(chapter)))
+    return charges
+
+
+def _chapter_exercises(chapter):
+    """The chapter's exercises, from solutions/ (or exercises/ in a student's copy)."""
+    directory = ROOT / "solutions" if (ROOT / "solutions" / f"{chapter}.py").exists() else ROOT / "exercises"
+    return list_exercises(chapter, directory)
 
 
 def _run_pytest(impl_dir, dirs, hidden, timeout, worker, limits):
