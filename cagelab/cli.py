@@ -3,6 +3,7 @@
     cagelab sync [--check]          regenerate exercises/ from solutions/
     cagelab check [DIR]             a student's feedback: points per exercise, what to fix
     cagelab grade DIR... [--out D]  an instructor's grading: results.json per submission + gradebook.csv
+                                    (student code in a sandboxed worker; --jobs N in parallel)
     cagelab release OUT             the student version of the course
     cagelab slides [--out D]        build the lecture decks to HTML slides
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from cagelab.grading.exercises import ROOT
@@ -58,6 +60,8 @@ def _check(args):
 
 def _grade(args):
     from cagelab.grading.run import find_submissions, grade_submission, write_atomically, write_gradebook
+    from tqdm import tqdm
+
     from cagelab.grading.sandbox import Limits, sandbox_problem
     worker = "unsafe" if args.unsafe else "sandbox"
     if not args.unsafe:
@@ -70,13 +74,28 @@ def _grade(args):
     limits = Limits(memory_mb=args.memory, cpu_seconds=args.timeout, call_seconds=args.call_timeout)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    submissions = find_submissions(args.submissions)
     graded, reasons = {}, {}
-    for name, directory in find_submissions(args.submissions).items():
-        payload, graded[name], reasons[name] = grade_submission(
-            directory, hidden=not args.no_hidden, timeout=args.timeout, worker=worker, limits=limits)
+
+    def one(name):
+        """Grade one submission and write its results.json (in this, the grader's process)."""
+        payload, table, reason = grade_submission(submissions[name], hidden=not args.no_hidden,
+                                                  timeout=args.timeout, worker=worker, limits=limits)
         (out / name).mkdir(exist_ok=True)
         write_atomically(out / name / "results.json", json.dumps(payload, indent=1))
-        print(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> {out / name / 'results.json'}")
+        return name, payload, table, reason
+
+    # Each submission is its own test process and worker: threads only wait for them.
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = [pool.submit(one, name) for name in submissions]
+        with tqdm(total=len(futures), desc="grading", unit="submission", file=sys.stderr,
+                  disable=len(futures) < 2) as bar:
+            for future in as_completed(futures):
+                name, payload, graded[name], reasons[name] = future.result()
+                bar.write(f"{name}: {payload['score']:g} / {payload['max_score']:g}  -> "
+                          f"{out / name / 'results.json'}", file=sys.stdout)
+                bar.update()
+    graded = {name: graded[name] for name in submissions}      # the gradebook in class order
     write_gradebook(out / "gradebook.csv", graded, reasons)
     print(f"gradebook: {out / 'gradebook.csv'}")
     return 0
@@ -118,6 +137,7 @@ def main(argv=None):
     p.add_argument("--call-timeout", type=float, default=120,
                    help="seconds allowed per call into student code (default 120)")
     p.add_argument("--memory", type=int, default=4096, help="memory limit of student code in MB (default 4096)")
+    p.add_argument("--jobs", type=int, default=1, help="submissions graded at the same time (default 1)")
     p.add_argument("--unsafe", action="store_true",
                    help="grade even where the sandbox cannot be made (results say \"not isolated\")")
     p.set_defaults(run=_grade)

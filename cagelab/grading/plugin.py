@@ -123,7 +123,7 @@ def _message(report):
     crash = getattr(report.longrepr, "reprcrash", None)
     if crash is not None:
         # "PropertyFailure: partition of unity fails ..." -> the sentence only
-        message = re.sub(r"^[\w.]*(PropertyFailure|Failed): ", "", crash.message)
+        message = re.sub(r"^[\w.]*(PropertyFailure|Failed|StudentError): ", "", crash.message)
         # hypothesis appends the test's call (its source's names): the student needs the values
         # already in the message, not the test's signature
         return re.split(r"\n(?:Failing test case|Falsifying example):", message)[0]
