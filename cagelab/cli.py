@@ -1,7 +1,8 @@
 """``cagelab``: the course's command line.
 
     cagelab sync [--check]          regenerate exercises/ from solutions/
-    cagelab check [DIR]             a student's feedback: points per exercise, what to fix
+    cagelab check [1.3] [DIR]       a student's feedback: points per exercise, what to fix
+                                    (one exercise, or --chapter mvc)
     cagelab grade DIR... [--out D]  an instructor's grading: results.json per submission + gradebook.csv
                                     (student code in a sandboxed worker; --jobs N in parallel)
     cagelab release OUT             the student version of the course
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
@@ -41,14 +43,18 @@ def _sync(args):
 
 def _check(args):
     from cagelab.grading.run import collection_errors, format_table, run_tests, score
-    directory = Path(args.directory or ROOT / "exercises")
-    chapters = [args.chapter] if args.chapter else None
+    directory, chapter, exercise = _check_targets(args)
+    chapters = [chapter] if chapter else None
     results = run_tests(directory, chapters=chapters, hidden=False)
     if not results:
         print(f"no chapter module with tests found in {directory}")
         return 1
+    table = score(results, chapters)
+    if exercise:
+        table = {exercise: table[exercise]}
+        results = table[exercise]["tests"]
     print(f"Checking {directory} (visible tests; grading adds hidden ones)\n")
-    print(format_table(score(results)))
+    print(format_table(table))
     chapters = sorted({r["nodeid"].split("/")[1] for r in results})
     errors = collection_errors(chapters, hidden=False)
     if errors:
@@ -56,6 +62,37 @@ def _check(args):
         for e in errors:
             print(f"- {e['path']}: {e['message']}")
     return 0 if all(r["passed"] for r in results) and not errors else 1
+
+
+def _check_targets(args):
+    """``(directory, chapter or None, exercise id or None)`` from ``check [TARGET] [--chapter]``,
+    where TARGET is an exercise ("1.3") or a directory; a clear error for what does not exist."""
+    from cagelab.grading.exercises import CHAPTER_MODULES, list_exercises
+    directory, chapter, exercise = ROOT / "exercises", args.chapter, None
+    for target in args.targets:
+        if re.fullmatch(r"\d+\.\d+", target):
+            exercise = target
+        else:
+            directory = Path(target)
+    if not directory.is_dir():
+        raise FileNotFoundError(f"no such directory: {directory}")
+    if exercise:
+        number = int(exercise.split(".")[0])
+        if not 1 <= number <= len(CHAPTER_MODULES):
+            raise FileNotFoundError(f"no exercise {exercise}: the chapters are 1 to {len(CHAPTER_MODULES)}")
+        if chapter and chapter != CHAPTER_MODULES[number - 1]:
+            raise FileNotFoundError(f"exercise {exercise} belongs to chapter {CHAPTER_MODULES[number - 1]}, not {chapter}")
+        chapter = CHAPTER_MODULES[number - 1]
+    if chapter is None:
+        return directory, None, None
+    if chapter not in CHAPTER_MODULES:
+        raise FileNotFoundError(f"no chapter {chapter!r}: the chapters are {', '.join(CHAPTER_MODULES)}")
+    if not (directory / f"{chapter}.py").exists():
+        raise FileNotFoundError(f"{directory} has no {chapter}.py")
+    if exercise and exercise not in {e.id for e in list_exercises(chapter, directory)}:
+        known = ", ".join(e.id for e in list_exercises(chapter, directory))
+        raise FileNotFoundError(f"no exercise {exercise} in {chapter}.py (its exercises: {known})")
+    return directory, chapter, exercise
 
 
 def _grade(args):
@@ -125,7 +162,8 @@ def main(argv=None):
     p.set_defaults(run=_sync)
 
     p = sub.add_parser("check", help="run the autograder's visible tests on your exercises")
-    p.add_argument("directory", nargs="?", help="implementation directory (default: exercises/)")
+    p.add_argument("targets", nargs="*", metavar="EXERCISE|DIR",
+                   help="one exercise (e.g. 1.3) and/or the implementation directory (default: exercises/)")
     p.add_argument("--chapter", help="only this chapter module (e.g. mvc)")
     p.set_defaults(run=_check)
 

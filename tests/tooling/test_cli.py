@@ -162,3 +162,32 @@ def test_grading_survives_broken_submissions(tmp_path):
     assert all("did not run" in t["output"] for t in results["hangs"]["tests"])
     rows = {r["submission"]: r for r in csv.DictReader(open(tmp_path / "grades" / "gradebook.csv"))}
     assert rows["hangs"]["max"] == f"{total:g}" and "time limit" in rows["hangs"]["reason"]
+
+
+def test_check_one_exercise_and_clear_errors():
+    proc = run("check", "1.3")
+    assert proc.returncode == 1
+    assert "on_triangle_weights" in proc.stdout and "triangle_angles" not in proc.stdout
+    for args, message in [(["9.1"], "the chapters are 1 to"), (["1.9"], "its exercises: 1.1"),
+                          (["--chapter", "foo"], "no chapter 'foo'"), (["/no/such/dir"], "no such directory"),
+                          (["2.1", "--chapter", "mvc"], "belongs to chapter harmonic")]:
+        proc = run("check", *args)
+        assert proc.returncode == 2 and message in proc.stderr, (args, proc.stderr)
+
+
+def test_grade_refuses_without_a_sandbox_unless_unsafe(tmp_path):
+    """No bwrap on the PATH: grade refuses; --unsafe grades and says "not isolated"."""
+    (tmp_path / "good").mkdir()
+    shutil.copy(ROOT / "solutions" / "mvc.py", tmp_path / "good" / "mvc.py")
+    env = dict(os.environ, PATH=str(tmp_path / "empty"))
+    command = [*CAGELAB, "grade", str(tmp_path / "good"), "--out", str(tmp_path / "grades")]
+    proc = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 2 and "bwrap" in proc.stderr and "--unsafe" in proc.stderr
+    assert not (tmp_path / "grades" / "good").exists()
+    proc = subprocess.run([*command, "--unsafe"], cwd=ROOT, capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads((tmp_path / "grades" / "good" / "results.json").read_text())
+    assert result["score"] == result["max_score"] == sum(e.points for e in list_exercises("mvc"))
+    assert "not isolated" in result["output"]
+    rows = list(csv.DictReader(open(tmp_path / "grades" / "gradebook.csv")))
+    assert "not isolated" in rows[0]["reason"]
