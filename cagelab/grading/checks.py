@@ -11,11 +11,29 @@ class PropertyFailure(AssertionError):
     """A lecture property does not hold within its tolerance."""
 
 
-def _fmt(x):
+def _fmt(x, digits=6):
     x = np.asarray(x)
     if x.ndim == 0:
-        return f"{float(x):.6g}"
-    return np.array2string(x, precision=6, separator=", ", max_line_width=200, threshold=12)
+        return f"{float(x):.{digits}g}"
+    return np.array2string(x, precision=digits, separator=", ", max_line_width=200, threshold=12)
+
+
+def _digits(actual, expected):
+    """Enough significant digits to show where ``actual`` and ``expected`` differ (6 to 17):
+    a result off by 1e-9 must not print as equal to the expected value."""
+    scale = float(np.max(np.abs(expected), initial=0.0))
+    error = float(np.max(np.abs(np.asarray(actual) - np.asarray(expected)), initial=0.0))
+    if error == 0 or not np.isfinite(error) or scale == 0 or not np.isfinite(scale):
+        return 6
+    return int(min(17, max(6, np.ceil(-np.log10(error / scale)) + 2)))
+
+
+def _dtype_note(actual):
+    """A note when a result is not float64 (float32 arithmetic loses the tolerance)."""
+    dtype = getattr(actual, "dtype", None)
+    if dtype is not None and dtype.kind == "f" and dtype != np.float64:
+        return f" (your result has dtype {dtype}, not float64)"
+    return ""
 
 
 def check_shape(name, A, shape):
@@ -50,6 +68,7 @@ def check_close(prop, actual, expected, tol, points=None, hint=""):
     points : (n, 3) array, optional
         Query points, to name the worst one.
     """
+    note = _dtype_note(actual)
     actual = np.asarray(actual, dtype=float)
     expected = np.broadcast_to(np.asarray(expected, dtype=float), actual.shape)
     check_finite(prop, actual, points)
@@ -60,10 +79,11 @@ def check_close(prop, actual, expected, tol, points=None, hint=""):
         where = f" at point {_fmt(points[worst])}" if points is not None else f" at row {worst}"
         detail = ""
         if actual.ndim:
-            detail = f": got {_fmt(actual[worst])}, expected {_fmt(expected[worst])}"
+            digits = _digits(actual[worst], expected[worst])
+            detail = f": got {_fmt(actual[worst], digits)}, expected {_fmt(expected[worst], digits)}"
         n_bad = int(np.sum(per_row > tol))
         raise PropertyFailure(f"{prop} fails{where}{detail}; error {per_row[worst]:.3g} > tolerance "
-                              f"{tol:.1g} ({n_bad} of {len(per_row)} rows fail)"
+                              f"{tol:.1g} ({n_bad} of {len(per_row)} rows fail){note}"
                               + (f". {hint}" if hint else ""))
 
 

@@ -206,8 +206,18 @@ def format_table(table):
     failures = [(ex_id, t) for ex_id, row in table.items() for t in row["tests"] if not t["passed"]]
     if failures:
         lines += ["", "What to fix:"]
+        # one line per distinct message: a module that does not import is said once, not per test
+        by_message = OrderedDict()
         for ex_id, t in failures:
-            lines.append(f"- [{ex_id}] {t['name']} ({t['points']:g} pt): {t['message']}")
+            by_message.setdefault(t["message"], []).append((ex_id, t))
+        for message, group in by_message.items():
+            if len(group) == 1:
+                ex_id, t = group[0]
+                lines.append(f"- [{ex_id}] {t['name']} ({t['points']:g} pt): {message}")
+            else:
+                ids = ", ".join(OrderedDict.fromkeys(ex_id for ex_id, _ in group))
+                points = sum(t["points"] for _, t in group)
+                lines.append(f"- [{ids}] {len(group)} checks ({points:g} pt): {message}")
     return "\n".join(lines)
 
 
