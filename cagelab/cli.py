@@ -6,6 +6,7 @@
     cagelab grade DIR... [--out D]  an instructor's grading: results.json per submission + gradebook.csv
                                     (student code in a sandboxed worker; --jobs N in parallel)
     cagelab release OUT             the student version of the course
+    cagelab gradescope [ZIP]        the Gradescope autograder (same sandboxed grading)
     cagelab slides [--out D]        build the lecture decks to HTML slides
 """
 from __future__ import annotations
@@ -145,6 +146,14 @@ def _release(args):
     return 0
 
 
+def _gradescope(args):
+    from cagelab.grading.gradescope import build_zip
+    count = build_zip(args.out)
+    print(f"Gradescope autograder written to {args.out} ({count} files; upload it as the assignment's "
+          "autograder: setup.sh installs bubblewrap and the requirements, run_autograder grades)")
+    return 0
+
+
 def _slides(args):
     from cagelab.book.slides import build_all
     written = build_all(ROOT / "lectures", Path(args.out))
@@ -183,6 +192,10 @@ def main(argv=None):
     p = sub.add_parser("release", help="write the student version of the course")
     p.add_argument("out", help="a new directory")
     p.set_defaults(run=_release)
+
+    p = sub.add_parser("gradescope", help="write the Gradescope autograder zip (setup.sh, run_autograder)")
+    p.add_argument("out", nargs="?", default="autograder.zip", help="the zip to write (default autograder.zip)")
+    p.set_defaults(run=_gradescope)
 
     p = sub.add_parser("slides", help="build the lecture decks (lectures/*.md) to HTML slides")
     p.add_argument("--out", default=str(ROOT / "_build" / "html" / "lectures"))

@@ -191,3 +191,26 @@ def test_grade_refuses_without_a_sandbox_unless_unsafe(tmp_path):
     assert "not isolated" in result["output"]
     rows = list(csv.DictReader(open(tmp_path / "grades" / "gradebook.csv")))
     assert "not isolated" in rows[0]["reason"]
+
+
+def test_gradescope_autograder_grades_a_submission(tmp_path):
+    """The zip unpacked as Gradescope does (/autograder/source), run_autograder run on a
+    submission folder (/autograder/submission) writes results/results.json."""
+    import zipfile
+    proc = run("gradescope", str(tmp_path / "autograder.zip"))
+    assert proc.returncode == 0, proc.stderr
+    autograder = tmp_path / "autograder"
+    with zipfile.ZipFile(tmp_path / "autograder.zip") as z:
+        names = z.namelist()
+        assert {"setup.sh", "run_autograder", "solutions/mvc.py", "tests/mvc/test_mvc_hidden.py"} <= set(names)
+        assert not [n for n in names if n.startswith((".git/", ".venv/"))]
+        z.extractall(autograder / "source")
+    (autograder / "submission").mkdir()
+    shutil.copy(ROOT / "solutions" / "mvc.py", autograder / "submission" / "mvc.py")
+    env = dict(os.environ, AUTOGRADER_ROOT=str(autograder), CAGELAB_PYTHON=sys.executable)
+    proc = subprocess.run(["bash", str(autograder / "source" / "run_autograder")], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads((autograder / "results" / "results.json").read_text())
+    assert result["score"] == result["max_score"] == sum(e.points for e in list_exercises("mvc")), result
+    assert any(t["visibility"] == "after_published" for t in result["tests"])
