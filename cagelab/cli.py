@@ -97,7 +97,8 @@ def _check_targets(args):
 
 
 def _grade(args):
-    from cagelab.grading.run import find_submissions, grade_submission, write_atomically, write_gradebook
+    from cagelab.grading.run import (find_submissions, grade_submission, resumed_submission, write_atomically,
+                                     write_gradebook)
     from tqdm import tqdm
 
     from cagelab.grading.sandbox import Limits, sandbox_problem
@@ -116,7 +117,12 @@ def _grade(args):
     graded, reasons = {}, {}
 
     def one(name):
-        """Grade one submission and write its results.json (in this, the grader's process)."""
+        """Grade one submission and write its results.json (in this, the grader's process);
+        with --resume, a submission an earlier run finished is read back instead."""
+        done = out / name / "results.json"
+        if args.resume and done.exists():
+            payload = json.loads(done.read_text())
+            return (name, payload, *resumed_submission(payload))
         payload, table, reason = grade_submission(submissions[name], hidden=not args.no_hidden,
                                                   timeout=args.timeout, worker=worker, limits=limits)
         (out / name).mkdir(exist_ok=True)
@@ -185,6 +191,8 @@ def main(argv=None):
                    help="seconds allowed per call into student code (default 120)")
     p.add_argument("--memory", type=int, default=4096, help="memory limit of student code in MB (default 4096)")
     p.add_argument("--jobs", type=int, default=1, help="submissions graded at the same time (default 1)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the results.json an interrupted run already wrote; grade the rest")
     p.add_argument("--unsafe", action="store_true",
                    help="grade even where the sandbox cannot be made (results say \"not isolated\")")
     p.set_defaults(run=_grade)

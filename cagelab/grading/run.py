@@ -23,7 +23,7 @@ from cagelab.grading.forbidden import charged_exercises
 from cagelab.grading.sandbox import Limits
 
 __all__ = ["run_tests", "grade_directory", "expected_tests", "collection_errors", "score", "format_table", "gradescope_results", "failed_submission",
-           "write_gradebook", "find_submissions", "grade_submission", "write_atomically"]
+           "write_gradebook", "find_submissions", "grade_submission", "write_atomically", "resumed_submission"]
 
 
 def _chapter_test_dirs(chapters):
@@ -271,7 +271,18 @@ def grade_submission(directory, hidden=True, timeout=900, worker="sandbox", limi
         notes.append("not isolated: graded with --unsafe, student code ran without the sandbox")
     if notes:
         payload["output"] = "\n".join([*notes, payload.get("output", "")]).strip()
+    payload["extra_data"] = {"chapters": chapters, "reason": "; ".join(notes)}
     return payload, score(results, chapters), "; ".join(notes)
+
+
+def resumed_submission(payload):
+    """``(score table, reason)`` of a submission graded by an earlier, interrupted run, from
+    the results.json the grader wrote for it (see :func:`grade_submission`)."""
+    extra = payload.get("extra_data") or {}
+    records = [{"exercise": t["name"].split(" ", 1)[0], "name": t["name"].split(" ", 1)[-1],
+                "points": t["max_score"], "passed": t["score"] == t["max_score"], "message": t["output"],
+                "hidden": t["visibility"] != "visible"} for t in payload.get("tests", [])]
+    return score(records, extra.get("chapters") or []), extra.get("reason", "")
 
 
 def write_atomically(path, text):

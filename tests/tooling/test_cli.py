@@ -214,3 +214,22 @@ def test_gradescope_autograder_grades_a_submission(tmp_path):
     result = json.loads((autograder / "results" / "results.json").read_text())
     assert result["score"] == result["max_score"] == sum(e.points for e in list_exercises("mvc")), result
     assert any(t["visibility"] == "after_published" for t in result["tests"])
+
+
+def test_grade_resumes_an_interrupted_class(tmp_path):
+    """--resume keeps what an earlier run wrote and grades only the submissions it did not
+    reach; the gradebook covers the whole class."""
+    cls, grades = tmp_path / "class", tmp_path / "grades"
+    for name, source in [("ann", "solutions"), ("ben", "exercises")]:
+        (cls / name).mkdir(parents=True)
+        shutil.copy(ROOT / source / "mvc.py", cls / name / "mvc.py")
+    assert run("grade", str(cls), "--out", str(grades), "--no-hidden").returncode == 0
+    kept = json.loads((grades / "ann" / "results.json").read_text())
+    (grades / "ben" / "results.json").unlink()           # the interrupted run never reached ben
+    proc = run("grade", str(cls), "--out", str(grades), "--no-hidden", "--resume")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((grades / "ann" / "results.json").read_text()) == kept
+    rows = {r["submission"]: r for r in csv.DictReader(open(grades / "gradebook.csv"))}
+    assert float(rows["ann"]["total"]) == kept["score"] > 0
+    assert float(rows["ben"]["total"]) == 0 and float(rows["ben"]["max"]) == kept["max_score"]
+    assert rows["ann"]["exercise 1.4"] != "0"
