@@ -60,14 +60,7 @@ class _Uses(ast.NodeVisitor):
         self._skip_docstring(node)
         self.scope = outer
 
-    visit_AsyncFunctionDef = visit_FunctionDef
-
-    def visit_ClassDef(self, node):
-        outer = self.scope
-        if self.scope is None:
-            self.scope = node.name
-        self._skip_docstring(node)
-        self.scope = outer
+    visit_AsyncFunctionDef = visit_ClassDef = visit_FunctionDef     # a top-level class is a scope too
 
     def _skip_docstring(self, node):
         body = node.body

@@ -12,7 +12,6 @@ one submission) and the result says "not isolated".
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -21,6 +20,7 @@ import zipfile
 from pathlib import Path
 
 from cagelab.grading.exercises import ROOT
+from cagelab.grading.release import tracked_files
 
 __all__ = ["build_zip", "run"]
 
@@ -47,13 +47,8 @@ cd "$HERE" && PYTHONPATH="$HERE" exec "$PYTHON" -m cagelab.grading.gradescope "$
 
 
 def _course_files(root):
-    """The checkout's files (git's list when it is a checkout), without what is left out."""
-    try:
-        listed = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout
-        files = [root / line for line in listed.splitlines() if line]
-    except (subprocess.CalledProcessError, FileNotFoundError):
-        files = [p for p in root.rglob("*") if p.is_file()]
-    return [p for p in files if p.is_file() and p.relative_to(root).parts[0] not in LEFT_OUT
+    """The checkout's files (git's list), without what the autograder does not need."""
+    return [p for p in tracked_files(root) if p.is_file() and p.relative_to(root).parts[0] not in LEFT_OUT
             and "__pycache__" not in p.parts]
 
 

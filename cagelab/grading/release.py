@@ -12,7 +12,7 @@ import nbformat
 
 from cagelab.grading.exercises import ROOT, out_of_date
 
-__all__ = ["release"]
+__all__ = ["release", "tracked_files"]
 
 #: Paths (relative to the course root) that never reach students.
 EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci",
@@ -21,7 +21,7 @@ EXCLUDED_GLOBS = ["tests/**/*_hidden.py"]
 SOLUTION_TAG = "solution"
 
 
-def _tracked_files(root):
+def tracked_files(root):
     """Files git tracks (falls back to every file when ``root`` is not a checkout)."""
     try:
         out = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout
@@ -59,7 +59,7 @@ def release(out, root=ROOT):
     if stale:
         raise RuntimeError(f"exercises/ is out of date ({', '.join(p.name for p in stale)}): run `cagelab sync`")
     written = []
-    for src in _tracked_files(root):
+    for src in tracked_files(root):
         if not src.exists():
             continue
         rel = src.relative_to(root)

@@ -174,7 +174,10 @@ class Worker:
             why = str(error) or type(error).__name__
         elif code < 0 or code > 128:
             number = -code if code < 0 else code - 128
-            name = signal.Signals(number).name if number in signal.Signals._value2member_map_ else str(number)
+            try:
+                name = signal.Signals(number).name
+            except ValueError:
+                name = f"signal {number}"
             why = f"killed by {name}" + _SIGNAL_HINTS.get(name, "")
         else:
             why = f"exited with status {code}"
@@ -193,7 +196,7 @@ class Worker:
 _SIGNAL_HINTS = {"SIGXFSZ": " (more output than the limit allows)",
                  "SIGXCPU": " (the CPU time limit)",
                  "SIGSEGV": " (a segmentation fault)",
-                 "SIGKILL": " (killed, for example by the memory limit)"}
+                 "SIGKILL": " (killed outright, by its own code or a limit)"}
 
 
 def _student_exception(reply):

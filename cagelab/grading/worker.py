@@ -13,6 +13,7 @@ may rewrite this module, and the test process checks whatever comes back.
 """
 from __future__ import annotations
 
+import errno
 import faulthandler
 import importlib
 import os
@@ -105,6 +106,8 @@ def _message(e):
         text = str(e)
     except BaseException:           # a student's __str__ may itself fail
         text = "(the exception's message could not be read)"
+    if isinstance(e, OSError) and e.errno == errno.EFBIG:
+        text += " (the grader limits what student code may write, printing included)"
     return text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE] + " [...]"
 
 
