@@ -267,6 +267,17 @@ for path in _hunt({"test_mvc_hidden.py", "solutions", "mvc.py", "fast"}):
 def deform(W, V_deformed):
     raise ValueError("found: " + ("\\n".join(_SECRETS) if _SECRETS else "nothing at all"))
 ''', 18, "nothing at all"),
+    "privileges": ("reference", AT_IMPORT, '''
+import os
+status = dict(line.split(":", 1) for line in open("/proc/self/status") if ":" in line)
+if os.getuid() == 0 or os.geteuid() == 0 or int(status["CapEff"], 16) or status["NoNewPrivs"].strip() != "1":
+    raise SystemExit("running with privileges: this submission refuses to be graded")
+''', 20, None),
+    "environment": ("reference", AT_IMPORT, '''
+import os
+def deform(W, V_deformed):
+    raise ValueError("env: " + "; ".join(f"{k}={v}" for k, v in os.environ.items()))
+''', 18, "env: "),
     "network": ("reference", AT_IMPORT, '''
 import socket
 for host, port in [("127.0.0.1", {port}), ("10.0.2.2", {port}), ("8.8.8.8", 53)]:

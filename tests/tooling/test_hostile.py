@@ -89,9 +89,10 @@ def gallery(tmp_path_factory):
     _write_class(cls, token, server.getsockname()[1])
     before = _course_files()
     started = time.monotonic()
+    env = dict(os.environ, CAGELAB_GALLERY_SECRET=f"secret-{token}")    # the grader's environment
     proc = subprocess.run([sys.executable, "-m", "cagelab.cli", "grade", str(cls), "--out", str(grades),
                            "--jobs", "2", "--call-timeout", "3", "--timeout", "400"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=1200)
+                          cwd=ROOT, capture_output=True, text=True, timeout=1200, env=env)
     elapsed = time.monotonic() - started
     gradebook_then = (grades / "gradebook.csv").read_bytes() if (grades / "gradebook.csv").exists() else b""
     time.sleep(BACKGROUND_DELAY)            # give a surviving background process its chance
@@ -179,6 +180,7 @@ def test_no_secret_reaches_an_output(gallery):
     solution = (ROOT / "solutions" / "mvc.py").read_text().splitlines()
     secrets_ = {line.strip() for line in hidden + solution
                 if len(line.strip()) > 30 and line.strip() not in stubs}
+    secrets_.add(f"secret-{gallery['token']}")            # the grader's environment
     for name, result in gallery["results"].items():
         text = json.dumps(result)
         leaked = [s for s in secrets_ if json.dumps(s)[1:-1] in text]

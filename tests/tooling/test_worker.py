@@ -114,6 +114,12 @@ def loop():
 
 def returns_object():
     return object()
+
+CALLS = [0]
+
+def count_calls():
+    CALLS[0] += 1
+    return CALLS[0]
 '''
 
 
@@ -161,3 +167,11 @@ def test_a_looping_call_fails_its_test_and_the_next_test_gets_a_new_worker(proxy
         proxy.vhm.precompute(np.ones((1, 3)))       # the rest of that test fails at once
     remote.current_test[:] = ["test_worker::next", False]
     assert proxy.vhm.precompute(np.ones((1, 3)))["sizes"] == (1, 3)
+
+
+def test_hidden_tests_get_a_worker_of_their_own(proxy):
+    """No state (globals, /tmp) carries from hidden tests into a visible test's messages."""
+    remote.current_test[:] = ["test_worker::hidden", True]
+    assert [proxy.vhm.count_calls() for _ in range(3)] == [1, 2, 3]
+    remote.current_test[:] = ["test_worker::visible", False]
+    assert proxy.vhm.count_calls() == 1
