@@ -22,8 +22,9 @@ from cagelab.grading.exercises import CHAPTER_MODULES, ROOT, list_exercises
 from cagelab.grading.forbidden import charged_exercises
 from cagelab.grading.sandbox import Limits
 
-__all__ = ["run_tests", "grade_directory", "expected_tests", "collection_errors", "score", "format_table", "gradescope_results", "failed_submission",
-           "write_gradebook", "find_submissions", "grade_submission", "write_atomically", "resumed_submission"]
+__all__ = ["run_tests", "grade_directory", "expected_tests", "collection_errors", "score", "format_table",
+           "gradescope_results", "failed_submission", "write_gradebook", "find_submissions",
+           "grade_submission", "write_atomically", "resumed_submission"]
 
 
 def _chapter_test_dirs(chapters):
@@ -291,6 +292,7 @@ def write_atomically(path, text):
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
+        os.fchmod(fd, 0o644)        # as readable as a file written the ordinary way
         with os.fdopen(fd, "w", newline="") as f:
             f.write(text)
         os.replace(tmp, path)
