@@ -32,7 +32,7 @@ from pathlib import Path
 
 from cagelab.grading.exercises import ROOT
 
-__all__ = ["Limits", "stage", "worker_command", "sandbox_problem", "set_limits", "submission_files"]
+__all__ = ["Limits", "stage", "worker_command", "sandbox_problem", "set_limits", "submission_files", "python_paths"]
 
 #: The first of the user ids the workers run as (when the grader is root); each test
 #: process takes its own, so that one worker's processes never count against another's.
@@ -146,7 +146,7 @@ def _bwrap_prefix(staging, uid):
     argv = [bwrap, "--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
             "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--clearenv",
             "--tmpfs", "/"]
-    mounts = [(p, p) for p in _python_paths()] + [(str(staging / "course"), "/course"),
+    mounts = [(p, p) for p in python_paths()] + [(str(staging / "course"), "/course"),
                                                   (str(staging / "submission"), "/submission")]
     for directory in _ancestors(dest for _, dest in mounts):
         argv += ["--perms", "0755", "--dir", directory]
@@ -168,7 +168,7 @@ def _bwrap_prefix(staging, uid):
     return argv
 
 
-def _python_paths():
+def python_paths():
     """The directories of the Python installation and environment the worker needs, outside
     /usr (which is mounted whole): the environment, its base installation, and where the
     interpreter's symlinks lead."""

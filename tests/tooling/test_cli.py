@@ -110,7 +110,11 @@ def test_release_has_no_solutions(tmp_path):
     assert not (out / "solutions").exists()
     assert not list(out.rglob("*_hidden.py"))
     assert not (out / "tests" / "tooling").exists()
+    assert not (out / "cagelab" / "fast").exists(), "the compiled references reach students"
     assert (out / "exercises" / "mvc.py").exists() and (out / "tests" / "mvc").is_dir()
+    readme = (out / "README.md").read_text()
+    assert "## For students" in readme and "For instructors" not in readme
+    assert "cagelab grade" not in readme and "solutions/" not in readme.split("## Layout")[-1]
     for nb in out.glob("chapters/*.ipynb"):
         cells = nbformat.read(nb, as_version=4).cells
         assert not [c for c in cells if "solution" in c.get("metadata", {}).get("tags", [])]

@@ -9,7 +9,8 @@ import scipy.sparse as sp
 
 from cagelab.geometry.validate import CageError
 from cagelab.grading import remote, wire
-from cagelab.grading.sandbox import Limits, sandbox_problem
+from cagelab.grading.exercises import ROOT
+from cagelab.grading.sandbox import Limits, python_paths, sandbox_problem
 
 
 def roundtrip(value, kinds=wire.ARGUMENT_KINDS):
@@ -117,6 +118,13 @@ def returns_object():
 
 CALLS = [0]
 
+def view(paths):
+    import os
+    return {"root": sorted(os.listdir("/")), "course": sorted(os.listdir("/course/cagelab")),
+            "exists": [p for p in paths if os.path.exists(p)],
+            "uid": os.getuid(), "tmp_writable": os.access("/tmp", os.W_OK),
+            "submission_writable": os.access("/submission", os.W_OK)}
+
 def count_calls():
     CALLS[0] += 1
     return CALLS[0]
@@ -175,3 +183,17 @@ def test_hidden_tests_get_a_worker_of_their_own(proxy):
     assert [proxy.vhm.count_calls() for _ in range(3)] == [1, 2, 3]
     remote.current_test[:] = ["test_worker::visible", False]
     assert proxy.vhm.count_calls() == 1
+
+
+def test_the_sandbox_shows_the_environment_and_the_submission_only(proxy):
+    if proxy.worker.mode != "sandbox":
+        pytest.skip(f"no sandbox here: {sandbox_problem()}")
+    remote.current_test[:] = ["test_worker::view", False]
+    secret = [str(ROOT / "solutions"), str(ROOT / "tests"), str(ROOT / ".git"), str(ROOT / "cagelab" / "fast"),
+              str(proxy.directory), "/etc/passwd"]
+    seen = proxy.vhm.view(secret)
+    system = {"course", "submission", "tmp", "proc", "dev", "usr", "bin", "lib", "lib64", "sbin", "etc"}
+    assert set(seen["root"]) <= system | {p.split("/")[1] for p in python_paths()}, seen["root"]
+    assert seen["exists"] == []
+    assert "fast" not in seen["course"] and "grading" in seen["course"]
+    assert seen["uid"] != 0 and seen["tmp_writable"] and not seen["submission_writable"]

@@ -1,0 +1,57 @@
+"""The static check of forbidden calls (cagelab.grading.forbidden)."""
+import pytest
+
+from cagelab.grading.exercises import ROOT, CHAPTER_MODULES, list_exercises
+from cagelab.grading.forbidden import FORBIDDEN, charged_exercises
+
+MVC = (ROOT / "solutions" / "mvc.py").read_text()
+
+
+def charged(extra, module="mvc", base=MVC):
+    return charged_exercises(module, base + extra, list_exercises(module))
+
+
+@pytest.mark.parametrize("module", [m for m in CHAPTER_MODULES if (ROOT / "solutions" / f"{m}.py").exists()])
+def test_the_reference_and_the_stubs_use_nothing_forbidden(module):
+    """Docstrings that name the forbidden calls (the stubs keep them) cost nothing."""
+    for directory in ["solutions", "exercises"]:
+        source = (ROOT / directory / f"{module}.py").read_text()
+        assert charged_exercises(module, source, list_exercises(module)) == {}, directory
+
+
+@pytest.mark.parametrize("use", [
+    "import cagelab.fast.mvc as f\n    return f.mean_value_coordinates_fast(P, V, F)",
+    "from cagelab.fast import mvc\n    return mvc.mean_value_coordinates_fast(P, V, F)",
+    "import importlib\n    return importlib.import_module('cagelab.fast.mvc')",
+    "import igl\n    return igl.mean_value_coordinates(P, V, F)",
+    "import igl\n    return getattr(igl, 'mean_value_coordinates')(P, V, F)",
+])
+def test_a_use_in_an_exercise_function_costs_that_exercise(use):
+    got = charged(f"\n\ndef deform(W, V_deformed):\n    {use}\n")
+    assert set(got) == {"1.5"}, got
+    assert "not allowed:" in got["1.5"] and "in deform" in got["1.5"]
+
+
+def test_a_use_in_a_helper_costs_the_exercises_that_reach_it():
+    got = charged("\n\ndef _helper():\n    import cagelab.fast.mvc\n\n\ndef deform(W, V_deformed):\n    return _helper()\n")
+    assert set(got) == {"1.5"} and "in _helper" in got["1.5"]
+
+
+def test_a_use_at_module_level_costs_every_exercise():
+    got = charged("\nfrom cagelab.fast.mvc import mean_value_coordinates_fast as mean_value_coordinates\n")
+    assert set(got) == {e.id for e in list_exercises("mvc")}
+    assert "at module level" in got["1.1"]
+
+
+def test_allowed_calls_of_the_same_library_cost_nothing():
+    assert charged("\nimport igl\n\ndef deform(W, V_deformed):\n    return igl.doublearea(W, V_deformed)\n") == {}
+
+
+def test_pmvc_forbids_ray_tracing_methods():
+    base = (ROOT / "solutions" / "pmvc.py").read_text()
+    got = charged("\n\ndef first_hit(*args):\n    return mesh.ray_trace(*args)\n", "pmvc", base)
+    assert "3.2" in got and "ray_trace" in got["3.2"]
+
+
+def test_every_chapter_forbids_the_fast_paths():
+    assert all("cagelab.fast" in entries for entries in FORBIDDEN.values())
