@@ -68,6 +68,8 @@ class Worker:
 
     def _start(self):
         argv, env, cwd = sandbox.worker_command(self.staging, self.mode)
+        if self.starts:     # the last worker's log has been read: a flood must not pile up
+            Path(self.log_path).unlink(missing_ok=True)
         log_path = self.staging / f"worker-{self.starts}.log"
         self.starts += 1
         self.log_path = log_path
