@@ -1,5 +1,7 @@
 """The student version of the course: no solutions/, no hidden tests, no tests of the
-course tooling, and notebooks without the cells tagged ``solution``."""
+course tooling, no compiled fast paths (``cagelab/fast/``, complete versions of the
+reference), notebooks without the cells tagged ``solution``, and a README that speaks to
+students (no grading of classes, no instructions for the course's developers)."""
 from __future__ import annotations
 
 import shutil
@@ -10,15 +12,16 @@ import nbformat
 
 from cagelab.grading.exercises import ROOT, out_of_date
 
-__all__ = ["release"]
+__all__ = ["release", "tracked_files"]
 
 #: Paths (relative to the course root) that never reach students.
-EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci"}
+EXCLUDED_DIRS = {"solutions", "tests/tooling", ".git", ".venv", "_build", "release", "grades", ".ci",
+                 "cagelab/fast"}
 EXCLUDED_GLOBS = ["tests/**/*_hidden.py"]
 SOLUTION_TAG = "solution"
 
 
-def _tracked_files(root):
+def tracked_files(root):
     """Files git tracks (falls back to every file when ``root`` is not a checkout)."""
     try:
         out = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout
@@ -56,7 +59,7 @@ def release(out, root=ROOT):
     if stale:
         raise RuntimeError(f"exercises/ is out of date ({', '.join(p.name for p in stale)}): run `cagelab sync`")
     written = []
-    for src in _tracked_files(root):
+    for src in tracked_files(root):
         if not src.exists():
             continue
         rel = src.relative_to(root)
@@ -67,5 +70,34 @@ def release(out, root=ROOT):
         shutil.copy2(src, dst)
         if dst.suffix == ".ipynb":
             strip_solution_cells(dst)
+        if rel.as_posix() == "README.md":
+            dst.write_text(student_readme(src.read_text()))
         written.append(rel)
     return written
+
+
+#: Sections of README.md that are the instructors' and developers' business.
+INSTRUCTOR_SECTIONS = ("For instructors", "Adding a chapter", "Layout")
+
+STUDENT_LAYOUT = """## Layout
+
+```
+chapters/        the book: one notebook per chapter (`make lab` opens them)
+exercises/       your code: one module per chapter, with stubs to fill in
+tests/           the checks that `cagelab check` runs on exercises/
+lectures/        the slide decks
+cagelab/         the course's library (meshes and cages, plotting, the `cagelab` command)
+```
+"""
+
+
+def student_readme(text):
+    """README.md without the sections for instructors and developers, with a layout of the
+    student's copy instead."""
+    kept, skipping = [], False
+    for line in text.splitlines(keepends=True):
+        if line.startswith("## "):
+            skipping = line[3:].strip().startswith(INSTRUCTOR_SECTIONS)
+        if not skipping:
+            kept.append(line)
+    return "".join(kept).rstrip() + "\n\n" + STUDENT_LAYOUT
