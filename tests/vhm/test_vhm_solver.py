@@ -92,7 +92,10 @@ def test_precompute_bad_input(impl):
     definite (three handles and no rigidity point)."""
     V, F = CAGES["L"]
     handles, rigid, smooth = constraint_points(V, F)
-    call(impl.vhm.precompute, V, F, handles, rigid, smooth)          # good input first
+    state = call(impl.vhm.precompute, V, F, handles, rigid, smooth)  # good input first
+    C, K = np.asarray(state["cholesky"]), np.asarray(state["K"])
+    check_all("for good input: a positive definite K with L L^T = K",
+              np.array([np.all(np.diag(K) > 0) and np.allclose(C @ C.T, K, rtol=1e-10, atol=1e-12 * np.abs(K).max())]))
     bad = {
         "a handle outside the cage": (outside_points(V, F, 1), rigid, None),
         "no handle": (np.zeros((0, 3)), rigid, None),
@@ -208,6 +211,9 @@ def test_solve_bad_input(impl):
     V, F = CAGES["L"]
     state, _ = setup(impl, V, F)
     h = state["handles"]
+    A, B, _ = solve(impl, state, h, iterations=1)                      # good input first
+    check_close("for good input: targets at rest are met", state["values"] @ np.vstack([A, B]) / size(V),
+                h / size(V), 1e-9)
     bad = {
         "targets of shape (h - 1, 3)": (h[1:], {}),
         "targets holding NaN": (np.where(np.arange(len(h))[:, None] == 0, np.nan, h), {}),
