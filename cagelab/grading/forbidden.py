@@ -26,6 +26,8 @@ FORBIDDEN = {
     "pmvc": ["trimesh.ray", ".ray_trace", "igl.ray_mesh_intersect", "igl.ray_triangle_intersect",
              "igl.embree", "embree", "pyembree", "embreex", "igl.mean_value_coordinates", *_FAST],
     "green": [*_FAST],
+    "vhm": ["igl.arap_precomputation", "igl.arap_solve", "igl.arap", "igl.ARAPData", "igl.fit_rotations",
+            "igl.polar_svd", "igl.polar_svd3x3", "igl.polar_dec", "scipy.linalg.polar", *_FAST],
 }
 
 

@@ -55,3 +55,14 @@ def test_pmvc_forbids_ray_tracing_methods():
 
 def test_every_chapter_forbids_the_fast_paths():
     assert all("cagelab.fast" in entries for entries in FORBIDDEN.values())
+
+
+def test_vhm_forbids_ready_made_arap_and_polar_decompositions():
+    base = (ROOT / "solutions" / "vhm.py").read_text()
+    # solve reaches closest_rotation (its local step), so it pays too.
+    for use in ["import igl\n    return igl.polar_svd(J)[0]", "from scipy.linalg import polar\n    return polar(J[0])[0]"]:
+        got = charged(f"\n\ndef closest_rotation(J):\n    {use}\n", "vhm", base)
+        assert set(got) == {"5.3", "5.5"}, got
+    got = charged("\n\ndef solve(state, targets, iterations=10, rotations=None, as_similar=False):\n"
+                  "    import igl\n    return igl.arap_solve(targets, state, None)\n", "vhm", base)
+    assert set(got) == {"5.5"} and "arap_solve" in got["5.5"]
