@@ -61,6 +61,14 @@ PAIRS_PER_CHUNK = 1 << 16
 #: :func:`multigrid_solve` (2^19 float64: 4 MB).
 BLOCK_ENTRIES = 1 << 19
 
+#: Smallest distance of a cut point from its INSIDE node, in cells (:func:`grid_cuts`): a
+#: floor that only guards the division by it (an INSIDE node is off the cage).
+MIN_CUT = 1e-12
+
+#: Segment-triangle pairs whose bounding boxes are compared at once when segments are
+#: intersected with the cage (a few bytes a pair).
+CANDIDATES_PER_CHUNK = 1 << 20
+
 #: The six axis directions of a node's neighbours.
 NEIGHBOURS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
 
@@ -110,7 +118,7 @@ def node_positions(origin, h, shape, index=None):
     return np.asarray(origin) + h * ijk
 
 
-# Exercise 2.1 (4 points): the grid's nodes inside, outside and next to the cage
+# Exercise 2.1 (3 points): the grid's nodes inside, outside and next to the cage
 def classify_nodes(V, F, origin, h, shape):
     """Label every node of the grid INSIDE, BOUNDARY or OUTSIDE the cage.
 
@@ -306,7 +314,7 @@ def iterative_averaging(A, B, tol=1e-8, max_iterations=100_000, progress=False):
     raise NotImplementedError("Exercise 2.3 (iterative_averaging): the teaching solver, iterative averaging")
 
 
-# Exercise 2.4 (4 points): the fast solver, one multigrid preconditioner for every column
+# Exercise 2.4 (3 points): the fast solver, one multigrid preconditioner for every column
 def multigrid_solve(A, B, labels, tol=1e-10, max_iterations=200, progress=False):
     """Solve ``A U = B`` for all columns at once, to a relative residual of ``tol``.
 
@@ -376,7 +384,7 @@ def trilinear_weights(P, origin, h, shape):
 
 
 # Exercise 2.6 (4 points): harmonic coordinates of query points
-def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, progress=False):
+def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, progress=False, order=2):
     """Harmonic coordinates of points inside a closed cage, computed on a voxel grid.
 
     Parameters
@@ -395,13 +403,21 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
         Cells of the grid outside the bounding box on each side.
     progress : bool
         Show the solver's progress (tqdm).
+    order : {2, 1}
+        2 (the default): the Shortley-Weller system (:func:`shortley_weller_system`) and the
+        cut-cell interpolation (:func:`cut_cell_weights`): the coordinates converge like
+        ``h^2`` and reproduce linear functions exactly (to the solver's tolerance).
+        1: BOUNDARY nodes carry the hat functions of their closest cage point
+        (:func:`laplace_system`, :func:`boundary_values`) and the interpolation is
+        trilinear: the coordinates and linear reproduction converge like ``h``.
 
     Returns
     -------
     W : (n, m) float64
         ``W[p, i]`` approximates the harmonic coordinate of cage vertex ``i`` at point ``p``:
         non-negative, rows summing to one (to the solver's tolerance), the hat functions
-        exactly on the cage; ``W @ V`` reproduces P up to an error of order ``h``.
+        exactly on the cage; ``W @ V`` reproduces P to the solver's tolerance (order 2) or
+        up to an error of order ``h`` (order 1).
 
     Raises
     ------
@@ -428,5 +444,238 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
     V, F = as_cage(V, F, require_outward=True)
     if solver not in ("multigrid", "averaging"):
         raise CageError(f"solver must be 'multigrid' or 'averaging', got {solver!r}.")
+    if order not in (1, 2):
+        raise CageError(f"order must be 1 or 2, got {order!r}.")
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 2.6 (harmonic_coordinates): harmonic coordinates of query points")
+
+
+# ----------------------------------------------- the second-order solver (Shortley-Weller)
+
+def _first_crossings(X0, X1, V, F):
+    """Where each segment [X0, X1] first meets the cage, going from X0.
+
+    Parameters
+    ----------
+    X0, X1 : (k, 3) float64
+        The segments' ends.
+    V : (m, 3) float64, F : (t, 3) int
+        The cage.
+
+    Returns
+    -------
+    tau : (k,) float64
+        The crossing is ``X0 + tau (X1 - X0)``, tau in [0, 1]; infinity for a segment that
+        does not meet the cage.
+    face : (k,) int64
+        The triangle crossed there (-1 where none).
+    bary : (k, 3) float64
+        The crossing's barycentric coordinates in that triangle (non-negative, summing to one).
+    """
+    T = V[F]                                                   # (t, 3 corners, 3)
+    # Rays through a shared edge or corner must not slip between two triangles: accept
+    # barycentric coordinates a hair below zero (either triangle then gives the same point).
+    slack = 1e-10
+    grow = slack * cage_scale(V)
+    low, high = T.min(axis=1) - grow, T.max(axis=1) + grow
+    k = len(X0)
+    tau = np.full(k, np.inf)
+    face = np.full(k, -1, dtype=np.int64)
+    bary = np.zeros((k, 3))
+    step = max(1, CANDIDATES_PER_CHUNK // max(1, len(F)))
+    for s in range(0, k, step):
+        a, b = X0[s:s + step], X1[s:s + step]
+        # Candidate pairs first: only triangles whose bounding box meets the segment's.
+        near = ((np.minimum(a, b)[:, None] <= high[None]) & (np.maximum(a, b)[:, None] >= low[None])).all(axis=2)
+        seg, tri = np.nonzero(near)
+        t, bc = _segment_triangle(a[seg], b[seg], T[tri])
+        hit = np.isfinite(t)
+        seg, tri, t, bc = seg[hit], tri[hit], t[hit], bc[hit]
+        first = np.lexsort((t, seg))                           # by segment, then nearest first
+        keep = first[np.r_[True, seg[first][1:] != seg[first][:-1]]] if len(first) else first
+        tau[s + seg[keep]], face[s + seg[keep]], bary[s + seg[keep]] = t[keep], tri[keep], bc[keep]
+    return tau, face, bary
+
+
+def _segment_triangle(X0, X1, T, slack=1e-10):
+    """Möller-Trumbore intersection of segments [X0, X1] (k, 3) with triangles T (k, 3, 3):
+    parameters tau (k,) in [0, 1] (infinity where they miss, or are parallel) and the
+    barycentric coordinates (k, 3) of the crossing, clipped to be non-negative."""
+    d = X1 - X0
+    e1, e2 = T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    parallel = np.abs(det) <= 1e-14 * np.linalg.norm(d, axis=1) * np.linalg.norm(np.cross(e1, e2), axis=1)
+    det = np.where(parallel, 1.0, det)
+    o = X0 - T[:, 0]
+    q = np.cross(o, e1)
+    u, v, t = (np.einsum("ij,ij->i", X, Y) / det for X, Y in ((o, p), (d, q), (e2, q)))
+    hit = ~parallel & (u >= -slack) & (v >= -slack) & (u + v <= 1 + slack) & (t >= -slack) & (t <= 1 + slack)
+    bc = np.clip(np.stack([1.0 - u - v, u, v], axis=1), 0.0, None)
+    bc /= np.where(hit, bc.sum(axis=1), 1.0)[:, None]
+    return np.where(hit, np.clip(t, 0.0, 1.0), np.inf), bc
+
+
+def _crossings_or_closest(X0, X1, V, F):
+    """:func:`_first_crossings`, with the closest cage point of X1 (tau = 1) for a segment
+    whose crossing was missed (X1 is then on the cage to rounding): tau (k,), face (k,),
+    bary (k, 3)."""
+    tau, face, bary = _first_crossings(X0, X1, V, F)
+    missed = ~np.isfinite(tau)
+    if missed.any():
+        face[missed], bary[missed], _ = closest_points(X1[missed], V, F)
+        tau[missed] = 1.0
+    return tau, face, bary
+
+
+def grid_cuts(V, F, origin, h, labels):
+    """Where the grid's edges from INSIDE nodes to BOUNDARY nodes cross the cage.
+
+    Every such edge crosses the cage (the INSIDE node is inside, the BOUNDARY node outside
+    or on the cage): the cut point is the first crossing seen from the INSIDE node, at the
+    distance ``theta h``, ``0 < theta <= 1``, and carries the hat functions of the cut point
+    (the barycentric coordinates of the crossing in its triangle). The Shortley-Weller
+    stencil of :func:`shortley_weller_system` uses it in place of the BOUNDARY node.
+
+    Parameters
+    ----------
+    V : (m, 3) float64, F : (t, 3) int
+        The cage.
+    origin : (3,) float64, h : float
+        The grid of :func:`make_grid`.
+    labels : (nx, ny, nz) int8
+        The labels of :func:`classify_nodes`.
+
+    Returns
+    -------
+    row : (k,) int64
+        The INSIDE node, as its row in the system (its rank among the INSIDE nodes in C order).
+    direction : (k,) int64
+        Which neighbour: ``NEIGHBOURS[direction]`` is the step from the INSIDE node.
+    theta : (k,) float64
+        The cut's distance from the INSIDE node in cells, in ``[MIN_CUT, 1]``.
+    G : (k, m) scipy.sparse.csr_matrix
+        The hat functions at the cut points (three non-zero entries a row, summing to one).
+
+    An edge between two INSIDE nodes that crosses a sliver of the outside (thinner than a
+    cell) is not cut: as in :func:`laplace_system`, the two nodes are neighbours.
+    """
+    shape = labels.shape
+    inside = np.flatnonzero(labels == INSIDE)
+    ijk = np.stack(np.unravel_index(inside, shape), axis=1)
+    rows, dirs, starts, ends = [], [], [], []
+    for d, step in enumerate(NEIGHBOURS):
+        cut = labels[tuple((ijk + step).T)] == BOUNDARY
+        rows.append(np.flatnonzero(cut))
+        dirs.append(np.full(cut.sum(), d))
+        starts.append(ijk[cut])
+        ends.append(ijk[cut] + step)
+    row, direction = np.concatenate(rows), np.concatenate(dirs)
+    X0 = np.asarray(origin) + h * np.concatenate(starts)
+    X1 = np.asarray(origin) + h * np.concatenate(ends)
+    tau, face, bary = _crossings_or_closest(X0, X1, V, F)
+    # An INSIDE node is off the cage, so tau > 0; MIN_CUT only guards the division by it.
+    return row, direction, np.maximum(tau, MIN_CUT), _hat_matrix(face, bary, F, len(V))
+
+
+def cut_cell_weights(P, V, F, origin, h, labels):
+    """Interpolation from the INSIDE nodes and the cage to points inside the cage, exact for
+    linear functions (the query points' counterpart of the Shortley-Weller stencil).
+
+    A point ``p`` gets the trilinear weights ``w_c`` of its cell's corners
+    (:func:`trilinear_weights`). An INSIDE corner keeps its weight. A BOUNDARY corner ``c``
+    (outside the cage, where the harmonic function has no value) is replaced by the point
+    ``q_c = p + tau_c (c - p)`` where the segment from ``p`` to ``c`` first meets the cage,
+    with weight ``w_c / tau_c``; all weights are then divided by their sum. Since
+    ``p = sum_c w_c c`` and ``c = p + (q_c - p) / tau_c``, ``p`` is the same weighted average of
+    the INSIDE corners and the points ``q_c``: the weights are non-negative, sum to one, and
+    reproduce linear functions, whose values at the ``q_c`` are those of the hat functions.
+
+    Parameters
+    ----------
+    P : (n, 3) float64
+        Points inside the cage (off it).
+    V : (m, 3) float64, F : (t, 3) int
+        The cage.
+    origin : (3,) float64, h : float
+        The grid of :func:`make_grid`.
+    labels : (nx, ny, nz) int8
+        The labels of :func:`classify_nodes`.
+
+    Returns
+    -------
+    T : (n, n_in) scipy.sparse.csr_matrix
+        Weights of the INSIDE nodes (columns in C order, as the rows of the systems).
+    H : (n, m) scipy.sparse.csr_matrix
+        Weights of the cage vertices (the hat functions at the points ``q_c``, weighted).
+        The coordinates are ``T @ U + H`` for node values ``U`` (n_in, m).
+    """
+    labels = np.asarray(labels)
+    shape = labels.shape
+    trilinear = sp.coo_matrix(trilinear_weights(P, origin, h, shape))
+    point, node, weight = trilinear.row, trilinear.col, trilinear.data
+    corner_label = labels.flat[node]
+    to_cage = (corner_label != INSIDE) & (weight > 0)
+    keep = corner_label == INSIDE
+    tau, face, bary = _crossings_or_closest(P[point[to_cage]], node_positions(origin, h, shape, node[to_cage]), V, F)
+    # A point on the cage has tau = 0 there: the tiny floor gives that cage point all the weight.
+    weight_cage = weight[to_cage] / np.maximum(tau, np.finfo(float).tiny)
+    total = np.bincount(point[keep], weight[keep], len(P)) + np.bincount(point[to_cage], weight_cage, len(P))
+    column = np.cumsum(labels.ravel() == INSIDE) - 1          # node number -> row of the systems
+    n_in = int((labels == INSIDE).sum())
+    T = sp.csr_matrix((weight[keep] / total[point[keep]], (point[keep], column[node[keep]])),
+                      shape=(len(P), n_in))
+    k = int(to_cage.sum())
+    to_point = sp.csr_matrix((weight_cage / total[point[to_cage]], (point[to_cage], np.arange(k))),
+                             shape=(len(P), k))
+    H = (to_point @ _hat_matrix(face, bary, F, len(V))).tocsr()
+    return T, H
+
+
+# Exercise 2.7 (2 points): the second-order stencil, Shortley-Weller
+def shortley_weller_system(V, F, origin, h, labels):
+    """The discrete Laplace equation at the INSIDE nodes with the cage where it really is.
+
+    :func:`laplace_system` gives an INSIDE node next to the cage the value of a BOUNDARY
+    node, whose hat functions are those of a cage point up to ``sqrt(3) h`` away: an
+    error of order ``h``. Here the neighbour across the cage is replaced by the cut point
+    of :func:`grid_cuts`, at its true distance ``theta h``, carrying the hat functions there
+    (Shortley and Weller 1938). Along one axis, with neighbours (or cut points) at distances
+    ``a h`` and ``b h``, the equation of :func:`laplace_system` multiplied by ``h^2``,
+
+        ``(u_0 - u_+) / a + (u_0 - u_-) / b``  (summed over the three axes) ``= 0``,
+
+    is exact for linear functions whatever ``a`` and ``b``. Written this way (and not with the
+    textbook's factor ``2 / (a + b)``) the coupling between two INSIDE nodes is -1 in both
+    rows: ``A`` is symmetric, and a weakly diagonally dominant M-matrix (diagonal
+    ``sum 1 / theta >= 6``), so the maximum principle still holds and the solutions stay in
+    [0, 1]; the rows of ``A`` and ``B`` have equal sums, so the solutions sum to one.
+
+    Parameters
+    ----------
+    V : (m, 3) float64, F : (t, 3) int
+        The cage.
+    origin : (3,) float64, h : float
+        The grid of :func:`make_grid`.
+    labels : (nx, ny, nz) int8
+        The labels of :func:`classify_nodes`.
+
+    Returns
+    -------
+    A : (n_in, n_in) scipy.sparse.csr_matrix
+        Symmetric positive definite: -1 between neighbouring INSIDE nodes, on the diagonal
+        the sum over the six directions of ``1 / theta`` (``theta = 1`` towards an INSIDE node).
+    B : (n_in, m) scipy.sparse.csr_matrix
+        Row ``r``: the sum over the node's cuts of ``(1 / theta)`` times the hat functions at
+        the cut point. The harmonic coordinates at the INSIDE nodes solve ``A U = B``.
+    inside : (n_in,) int64
+        The flat node numbers of the INSIDE nodes (row ``r`` is node ``inside[r]``).
+
+    Hint: start from :func:`laplace_system` (6 on the diagonal, -1 to every INSIDE
+    neighbour: those couplings do not change) and correct the diagonal and the right-hand
+    side for the cuts; ``scipy.sparse.diags`` and a sparse product put ``1 / theta`` on the
+    rows of the cuts.
+    """
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 2.7 (shortley_weller_system): the second-order stencil, Shortley-Weller")
+

@@ -215,7 +215,7 @@ def _distance_near_cage(V, F, origin, h, shape, radius):
 ### END SOLUTION
 
 
-# Exercise 2.1 (4 points): the grid's nodes inside, outside and next to the cage
+# Exercise 2.1 (3 points): the grid's nodes inside, outside and next to the cage
 def classify_nodes(V, F, origin, h, shape):
     """Label every node of the grid INSIDE, BOUNDARY or OUTSIDE the cage.
 
@@ -398,6 +398,371 @@ def laplace_system(labels):
     C = sp.csr_matrix((np.ones(len(C_rows)), (C_rows, np.concatenate(C_cols))), shape=(n_in, n_bd))
     return A, C, inside, boundary
 
+
+def _as_dense_columns(B):
+    """Right-hand sides (n, m) as a dense float64 array (they may come sparse)."""
+    return B.toarray() if sp.issparse(B) else np.asarray(B, dtype=np.float64)
+
+
+# Exercise 2.3 (3 points): the teaching solver, iterative averaging
+def iterative_averaging(A, B, tol=1e-8, max_iterations=100_000, progress=False):
+    """Solve ``A U = B`` by Jacobi iteration, all columns at once: the lecture's
+    "iterative averaging".
+
+    Starting from ``U = 0``, each step replaces every unknown by the value its equation
+    gives when the other unknowns keep their current values,
+    ``U <- U + D^{-1} (B - A U)`` with ``D`` the diagonal of ``A``; for the grid Laplacian
+    this sets every INSIDE node to the average of its six neighbours. Stop after the first
+    step whose change ``max |D^{-1} (B - A U)|`` (over all entries, measured before the
+    step) is at most ``tol``, or after ``max_iterations`` steps.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        Diagonally dominant with a positive diagonal (the matrix of :func:`laplace_system`).
+    B : (n, m) ndarray or scipy.sparse matrix
+        Right-hand sides, one column per cage vertex.
+    tol : float
+        Largest change of an entry in the last step.
+    max_iterations : int
+    progress : bool
+        Show a tqdm progress bar (with the current change).
+
+    Returns
+    -------
+    U : (n, m) float64
+
+    Hint: slow. The error of the smooth modes falls by about ``1 - (pi / N)^2 / 2`` per
+    step on a grid of N cells across: thousands of steps at 32^3.
+    """
+    ### BEGIN SOLUTION
+    B = _as_dense_columns(B)
+    A = sp.csr_matrix(A)
+    inv_diag = 1.0 / A.diagonal()[:, None]
+    U = np.zeros_like(B)
+    bar = tqdm(total=max_iterations, desc="iterative averaging", disable=not progress)
+    for iteration in range(1, max_iterations + 1):
+        change = inv_diag * (B - A @ U)
+        U += change
+        largest = float(np.abs(change).max()) if change.size else 0.0
+        if iteration % 100 == 0:
+            bar.update(100)
+            bar.set_postfix(change=f"{largest:.1e}")
+        if largest <= tol:
+            break
+    bar.close()
+    return U
+    ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _prolongation(mask):
+    """Trilinear interpolation from the coarse grid (every other node) to the fine one.
+
+    ``mask`` (nx, ny, nz) bool marks the fine level's unknowns; the coarse unknowns are the
+    fine unknowns of even (i, j, k). Returns P (n_fine, n_coarse) and the coarse mask. Each
+    coarse unknown is also a fine one, where P has a lone 1 in its column: P has full rank.
+    """
+    coarse = np.zeros(tuple(s // 2 + 1 for s in mask.shape), dtype=bool)
+    coarse[tuple(slice(0, (s + 1) // 2) for s in mask.shape)] = mask[::2, ::2, ::2]
+    coarse_number = np.full(coarse.size, -1, dtype=np.int64)
+    coarse_number[coarse.ravel()] = np.arange(int(coarse.sum()))
+    ijk = np.stack(np.nonzero(mask), axis=1)
+    rows, cols = [], []
+    # A fine node at even index i is coarse node i / 2; at odd i it lies halfway between
+    # (i - 1) / 2 and (i + 1) / 2. Taking i // 2 and (i + 1) // 2 with weight 1/2 each covers
+    # both cases (the two coincide for even i and their weights add up).
+    for corner in np.ndindex(2, 2, 2):
+        c = (ijk + np.array(corner)) // 2
+        col = coarse_number[np.ravel_multi_index(c.T, coarse.shape)]
+        keep = col >= 0
+        rows.append(np.flatnonzero(keep))
+        cols.append(col[keep])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    P = sp.csr_matrix((np.full(len(rows), 0.125), (rows, cols)), shape=(len(ijk), int(coarse.sum())))
+    return P, coarse
+
+
+def _smoothing_weight(A, inv_diag, steps=20):
+    """Damping 4 / (3 rho) of the Jacobi smoother, rho the largest eigenvalue of D^-1 A
+    (estimated by power iteration from a fixed start, then raised by 10%)."""
+    x = np.cos(np.arange(A.shape[0]) * 1.2345) + 1.5
+    rho = 2.0
+    for _ in range(steps):
+        y = inv_diag * (A @ x)
+        rho = float(np.linalg.norm(y) / np.linalg.norm(x))
+        x = y / np.linalg.norm(y)
+    return 4.0 / (3.0 * 1.1 * rho)
+
+
+def _hierarchy(A, mask, coarsest=1000):
+    """The levels of the multigrid cycle: [(A, P, damped inverse diagonal (n, 1)), ...], then the coarsest
+    matrix's Cholesky factor. Coarse matrices are Galerkin products P^T A P, so that the
+    cycle is a symmetric positive definite preconditioner."""
+    levels = []
+    while A.shape[0] > coarsest and min(mask.shape) > 3:
+        P, mask = _prolongation(mask)
+        inv_diag = 1.0 / A.diagonal()
+        levels.append((A, P, (_smoothing_weight(A, inv_diag) * inv_diag)[:, None]))
+        A = (P.T @ A @ P).tocsr()
+    return levels, la.cho_factor(A.toarray())
+
+
+def _smooth(A, damped_inv_diag, R, X):
+    """One damped Jacobi sweep, in place: X += omega D^-1 (R - A X). (In place because the
+    arrays are large: every temporary costs fresh memory.)"""
+    T = A @ X
+    np.subtract(R, T, out=T)
+    T *= damped_inv_diag
+    X += T
+
+
+def _v_cycle(levels, coarse_factor, R, level=0, sweeps=2):
+    """One V-cycle applied to the residuals R (n, m): approximately A^-1 R."""
+    if level == len(levels):
+        return la.cho_solve(coarse_factor, R)
+    A, P, damped_inv_diag = levels[level]
+    X = damped_inv_diag * R                       # the first sweep, from X = 0
+    for _ in range(sweeps - 1):
+        _smooth(A, damped_inv_diag, R, X)
+    T = A @ X
+    np.subtract(R, T, out=T)                      # the residual, restricted to the coarse grid
+    X += P @ _v_cycle(levels, coarse_factor, P.T @ T, level + 1, sweeps)
+    for _ in range(sweeps):
+        _smooth(A, damped_inv_diag, R, X)
+    return X
+
+
+def _block_cg(A, B, levels, coarse_factor, tol, max_iterations):
+    """Preconditioned conjugate gradients on the columns of B (n, k) at once: each column
+    has its own step lengths alpha and beta (arrays (k,)). Stops when every column's
+    residual is below tol times its right-hand side."""
+    U = np.zeros_like(B)
+    R = B.copy()
+    goal = tol * np.linalg.norm(B, axis=0)
+    Z = _v_cycle(levels, coarse_factor, R)
+    D = Z.copy()
+    rz = np.einsum("ij,ij->j", R, Z)
+    for _ in range(max_iterations):
+        if (np.linalg.norm(R, axis=0) <= goal).all():
+            break
+        Q = A @ D
+        dq = np.einsum("ij,ij->j", D, Q)
+        alpha = np.divide(rz, dq, out=np.zeros_like(rz), where=dq > 0)
+        Q *= alpha
+        R -= Q                                    # R -= alpha A D
+        Q = np.multiply(D, alpha, out=Q)
+        U += Q                                    # U += alpha D
+        Z = _v_cycle(levels, coarse_factor, R)
+        rz_new = np.einsum("ij,ij->j", R, Z)
+        beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
+        D *= beta
+        D += Z                                    # D = Z + beta D
+        rz = rz_new
+    return U
+### END SOLUTION
+
+
+# Exercise 2.4 (3 points): the fast solver, one multigrid preconditioner for every column
+def multigrid_solve(A, B, labels, tol=1e-10, max_iterations=200, progress=False):
+    """Solve ``A U = B`` for all columns at once, to a relative residual of ``tol``.
+
+    The reference runs conjugate gradients on every column simultaneously, preconditioned
+    by one multigrid V-cycle built once for all of them: coarse grids of every other node,
+    trilinear interpolation ``P`` between levels, coarse matrices ``P^T A P``, two damped
+    Jacobi sweeps before and after each coarse correction, a dense Cholesky solve on the
+    coarsest grid. Its iteration count does not grow with the resolution.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        The symmetric positive definite matrix of :func:`laplace_system`.
+    B : (n, m) ndarray or scipy.sparse matrix
+        Right-hand sides, one column per cage vertex.
+    labels : (nx, ny, nz) int8
+        The grid's labels: row ``r`` of ``A`` is the r-th INSIDE node in C order (for
+        building the coarse grids; a solver that does not need them may ignore them).
+    tol : float
+        Stop when ``|B_j - A U_j| <= tol |B_j|`` (Euclidean norms) for every column j.
+    max_iterations : int
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    U : (n, m) float64
+
+    Hint: any method that factorises or preconditions once and serves every column is
+    accepted and graded by the residual it reaches. A sparse LU (``scipy.sparse.linalg.splu``)
+    is the shortest, but at 64^3 its factorisation takes minutes and gigabytes; conjugate
+    gradients on the columns of a block are plain array arithmetic (``alpha`` and ``beta``
+    become one value per column).
+    """
+    ### BEGIN SOLUTION
+    B = _as_dense_columns(B)
+    A = sp.csr_matrix(A)
+    levels, coarse_factor = _hierarchy(A, np.asarray(labels) == INSIDE)
+    U = np.zeros_like(B)
+    # Columns in blocks whose arrays stay below BLOCK_ENTRIES entries: small temporaries
+    # are recycled by the allocator, large ones cost fresh memory pages at every step.
+    block = max(1, BLOCK_ENTRIES // max(1, A.shape[0]))
+    bar = tqdm(total=B.shape[1], desc="multigrid CG (columns)", disable=not progress)
+    for start in range(0, B.shape[1], block):
+        cols = slice(start, min(start + block, B.shape[1]))
+        U[:, cols] = _block_cg(A, B[:, cols], levels, coarse_factor, tol, max_iterations)
+        bar.update(cols.stop - cols.start)
+    bar.close()
+    return U
+    ### END SOLUTION
+
+
+# Exercise 2.5 (2 points): trilinear interpolation weights
+def trilinear_weights(P, origin, h, shape):
+    """Trilinear interpolation from the grid's nodes to the points P, as a sparse matrix.
+
+    A point in the cell with lowest corner ``(i, j, k)``, at fractions ``(s, t, u)`` of the
+    cell along x, y, z, gets weight ``(1 - s or s) (1 - t or t) (1 - u or u)`` on each of
+    the cell's eight corners. A point on a cell's face belongs to either cell (the weights
+    agree); a point on the grid's last node plane uses the last cell.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Points inside the grid.
+    origin : (3,) float64, h : float, shape : tuple of 3 ints
+        The grid of :func:`make_grid`.
+
+    Returns
+    -------
+    T : (n, N) scipy.sparse.csr_matrix, N = nx ny nz
+        ``T @ values`` interpolates node values (N, ...) at the points. Every row holds
+        non-negative weights summing to one, and reproduces linear functions.
+
+    Not the value of the nearest node or of the cell's lowest corner: that is only first
+    order and jumps from cell to cell.
+    """
+    P = as_points(P)
+    ### BEGIN SOLUTION
+    x = (P - np.asarray(origin)) / h
+    cell = np.clip(np.floor(x).astype(np.int64), 0, np.array(shape) - 2)
+    frac = x - cell
+    rows, cols, vals = [], [], []
+    for corner in np.ndindex(2, 2, 2):
+        c = np.array(corner)
+        weight = np.prod(np.where(c == 1, frac, 1.0 - frac), axis=1)
+        rows.append(np.arange(len(P)))
+        cols.append(np.ravel_multi_index((cell + c).T, shape))
+        vals.append(weight)
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(len(P), int(np.prod(shape))))
+    ### END SOLUTION
+
+
+### BEGIN SOLUTION
+def _check_inside(P, V, F):
+    """Indices of the points on the cage; raise CageError naming the points outside it."""
+    _, _, distance = closest_points(P, V, F)
+    on_cage = distance <= ON_CAGE_EPS * cage_scale(V)
+    outside = ~on_cage & (winding_number(P, V, F) < 0.5)
+    if outside.any():
+        j = int(np.flatnonzero(outside)[0])
+        raise CageError(f"{int(outside.sum())} of {len(P)} point(s) are outside the cage, first "
+                        f"point {j} at {P[j].tolist()}: harmonic coordinates are defined inside "
+                        "the cage only (use mean value coordinates outside, chapter 1).")
+    return np.flatnonzero(on_cage)
+### END SOLUTION
+
+
+# Exercise 2.6 (4 points): harmonic coordinates of query points
+def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, progress=False, order=2):
+    """Harmonic coordinates of points inside a closed cage, computed on a voxel grid.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, inside the cage or on it.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles: closed, manifold, counter-clockwise seen from outside.
+    resolution : int
+        Grid cells along the longest side of the cage's bounding box (see :func:`make_grid`).
+    solver : {"multigrid", "averaging"}
+        :func:`multigrid_solve` (fast) or :func:`iterative_averaging` (the lecture's).
+    margin : int
+        Cells of the grid outside the bounding box on each side.
+    progress : bool
+        Show the solver's progress (tqdm).
+    order : {2, 1}
+        2 (the default): the Shortley-Weller system (:func:`shortley_weller_system`) and the
+        cut-cell interpolation (:func:`cut_cell_weights`): the coordinates converge like
+        ``h^2`` and reproduce linear functions exactly (to the solver's tolerance).
+        1: BOUNDARY nodes carry the hat functions of their closest cage point
+        (:func:`laplace_system`, :func:`boundary_values`) and the interpolation is
+        trilinear: the coordinates and linear reproduction converge like ``h``.
+
+    Returns
+    -------
+    W : (n, m) float64
+        ``W[p, i]`` approximates the harmonic coordinate of cage vertex ``i`` at point ``p``:
+        non-negative, rows summing to one (to the solver's tolerance), the hat functions
+        exactly on the cage; ``W @ V`` reproduces P to the solver's tolerance (order 2) or
+        up to an error of order ``h`` (order 1).
+
+    Raises
+    ------
+    CageError
+        For a bad cage (open, inward, degenerate...), bad arrays, and points outside the
+        cage (harmonic coordinates are defined inside only).
+
+    Examples
+    --------
+    >>> from cagelab import box_cage
+    >>> V, F = box_cage()
+    >>> W = harmonic_coordinates([[0.2, 0.3, 0.4]], V, F, resolution=16)
+    >>> bool(abs(W.sum() - 1) < 1e-8 and W.min() >= 0)
+    True
+
+    Hint: first the points: those on the cage (within ``ON_CAGE_EPS`` times the cage's
+    size, :func:`closest_points`) get :func:`boundary_values` directly; any other point whose
+    winding number is below 1/2 is outside: raise a ``CageError`` that says so and names it.
+    Then :func:`make_grid`, :func:`classify_nodes`, :func:`boundary_values` at the BOUNDARY
+    nodes, :func:`laplace_system`, a solver, and :func:`trilinear_weights` split into its
+    INSIDE and BOUNDARY columns.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=True)
+    if solver not in ("multigrid", "averaging"):
+        raise CageError(f"solver must be 'multigrid' or 'averaging', got {solver!r}.")
+    if order not in (1, 2):
+        raise CageError(f"order must be 1 or 2, got {order!r}.")
+    ### BEGIN SOLUTION
+    on_cage = _check_inside(P, V, F)
+    origin, h, shape = make_grid(V, resolution, margin)
+    labels = classify_nodes(V, F, origin, h, shape)
+    if order == 2:
+        A, B, inside = shortley_weller_system(V, F, origin, h, labels)
+    else:
+        A, C, inside, boundary = laplace_system(labels)
+        G = boundary_values(node_positions(origin, h, shape, boundary), V, F)
+        B = C @ G
+    if solver == "multigrid":
+        U = multigrid_solve(A, B, labels, progress=progress)
+    else:
+        U = iterative_averaging(A, B, progress=progress)
+    if order == 2:
+        T, H = cut_cell_weights(P, V, F, origin, h, labels)
+        W = T @ U + H.toarray()
+    else:
+        T = trilinear_weights(P, origin, h, shape)
+        W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
+    if on_cage.size:
+        W[on_cage] = boundary_values(P[on_cage], V, F).toarray()
+    return W
+    ### END SOLUTION
+
+
+# ----------------------------------------------- the second-order solver (Shortley-Weller)
 
 def _first_crossings(X0, X1, V, F):
     """Where each segment [X0, X1] first meets the cage, going from X0.
@@ -633,365 +998,3 @@ def shortley_weller_system(V, F, origin, h, labels):
     return A, (to_row @ G).tocsr(), inside
     ### END SOLUTION
 
-
-def _as_dense_columns(B):
-    """Right-hand sides (n, m) as a dense float64 array (they may come sparse)."""
-    return B.toarray() if sp.issparse(B) else np.asarray(B, dtype=np.float64)
-
-
-# Exercise 2.3 (3 points): the teaching solver, iterative averaging
-def iterative_averaging(A, B, tol=1e-8, max_iterations=100_000, progress=False):
-    """Solve ``A U = B`` by Jacobi iteration, all columns at once: the lecture's
-    "iterative averaging".
-
-    Starting from ``U = 0``, each step replaces every unknown by the value its equation
-    gives when the other unknowns keep their current values,
-    ``U <- U + D^{-1} (B - A U)`` with ``D`` the diagonal of ``A``; for the grid Laplacian
-    this sets every INSIDE node to the average of its six neighbours. Stop after the first
-    step whose change ``max |D^{-1} (B - A U)|`` (over all entries, measured before the
-    step) is at most ``tol``, or after ``max_iterations`` steps.
-
-    Parameters
-    ----------
-    A : (n, n) scipy.sparse matrix
-        Diagonally dominant with a positive diagonal (the matrix of :func:`laplace_system`).
-    B : (n, m) ndarray or scipy.sparse matrix
-        Right-hand sides, one column per cage vertex.
-    tol : float
-        Largest change of an entry in the last step.
-    max_iterations : int
-    progress : bool
-        Show a tqdm progress bar (with the current change).
-
-    Returns
-    -------
-    U : (n, m) float64
-
-    Hint: slow. The error of the smooth modes falls by about ``1 - (pi / N)^2 / 2`` per
-    step on a grid of N cells across: thousands of steps at 32^3.
-    """
-    ### BEGIN SOLUTION
-    B = _as_dense_columns(B)
-    A = sp.csr_matrix(A)
-    inv_diag = 1.0 / A.diagonal()[:, None]
-    U = np.zeros_like(B)
-    bar = tqdm(total=max_iterations, desc="iterative averaging", disable=not progress)
-    for iteration in range(1, max_iterations + 1):
-        change = inv_diag * (B - A @ U)
-        U += change
-        largest = float(np.abs(change).max()) if change.size else 0.0
-        if iteration % 100 == 0:
-            bar.update(100)
-            bar.set_postfix(change=f"{largest:.1e}")
-        if largest <= tol:
-            break
-    bar.close()
-    return U
-    ### END SOLUTION
-
-
-### BEGIN SOLUTION
-def _prolongation(mask):
-    """Trilinear interpolation from the coarse grid (every other node) to the fine one.
-
-    ``mask`` (nx, ny, nz) bool marks the fine level's unknowns; the coarse unknowns are the
-    fine unknowns of even (i, j, k). Returns P (n_fine, n_coarse) and the coarse mask. Each
-    coarse unknown is also a fine one, where P has a lone 1 in its column: P has full rank.
-    """
-    coarse = np.zeros(tuple(s // 2 + 1 for s in mask.shape), dtype=bool)
-    coarse[tuple(slice(0, (s + 1) // 2) for s in mask.shape)] = mask[::2, ::2, ::2]
-    coarse_number = np.full(coarse.size, -1, dtype=np.int64)
-    coarse_number[coarse.ravel()] = np.arange(int(coarse.sum()))
-    ijk = np.stack(np.nonzero(mask), axis=1)
-    rows, cols = [], []
-    # A fine node at even index i is coarse node i / 2; at odd i it lies halfway between
-    # (i - 1) / 2 and (i + 1) / 2. Taking i // 2 and (i + 1) // 2 with weight 1/2 each covers
-    # both cases (the two coincide for even i and their weights add up).
-    for corner in np.ndindex(2, 2, 2):
-        c = (ijk + np.array(corner)) // 2
-        col = coarse_number[np.ravel_multi_index(c.T, coarse.shape)]
-        keep = col >= 0
-        rows.append(np.flatnonzero(keep))
-        cols.append(col[keep])
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    P = sp.csr_matrix((np.full(len(rows), 0.125), (rows, cols)), shape=(len(ijk), int(coarse.sum())))
-    return P, coarse
-
-
-def _smoothing_weight(A, inv_diag, steps=20):
-    """Damping 4 / (3 rho) of the Jacobi smoother, rho the largest eigenvalue of D^-1 A
-    (estimated by power iteration from a fixed start, then raised by 10%)."""
-    x = np.cos(np.arange(A.shape[0]) * 1.2345) + 1.5
-    rho = 2.0
-    for _ in range(steps):
-        y = inv_diag * (A @ x)
-        rho = float(np.linalg.norm(y) / np.linalg.norm(x))
-        x = y / np.linalg.norm(y)
-    return 4.0 / (3.0 * 1.1 * rho)
-
-
-def _hierarchy(A, mask, coarsest=1000):
-    """The levels of the multigrid cycle: [(A, P, damped inverse diagonal (n, 1)), ...], then the coarsest
-    matrix's Cholesky factor. Coarse matrices are Galerkin products P^T A P, so that the
-    cycle is a symmetric positive definite preconditioner."""
-    levels = []
-    while A.shape[0] > coarsest and min(mask.shape) > 3:
-        P, mask = _prolongation(mask)
-        inv_diag = 1.0 / A.diagonal()
-        levels.append((A, P, (_smoothing_weight(A, inv_diag) * inv_diag)[:, None]))
-        A = (P.T @ A @ P).tocsr()
-    return levels, la.cho_factor(A.toarray())
-
-
-def _smooth(A, damped_inv_diag, R, X):
-    """One damped Jacobi sweep, in place: X += omega D^-1 (R - A X). (In place because the
-    arrays are large: every temporary costs fresh memory.)"""
-    T = A @ X
-    np.subtract(R, T, out=T)
-    T *= damped_inv_diag
-    X += T
-
-
-def _v_cycle(levels, coarse_factor, R, level=0, sweeps=2):
-    """One V-cycle applied to the residuals R (n, m): approximately A^-1 R."""
-    if level == len(levels):
-        return la.cho_solve(coarse_factor, R)
-    A, P, damped_inv_diag = levels[level]
-    X = damped_inv_diag * R                       # the first sweep, from X = 0
-    for _ in range(sweeps - 1):
-        _smooth(A, damped_inv_diag, R, X)
-    T = A @ X
-    np.subtract(R, T, out=T)                      # the residual, restricted to the coarse grid
-    X += P @ _v_cycle(levels, coarse_factor, P.T @ T, level + 1, sweeps)
-    for _ in range(sweeps):
-        _smooth(A, damped_inv_diag, R, X)
-    return X
-
-
-def _block_cg(A, B, levels, coarse_factor, tol, max_iterations):
-    """Preconditioned conjugate gradients on the columns of B (n, k) at once: each column
-    has its own step lengths alpha and beta (arrays (k,)). Stops when every column's
-    residual is below tol times its right-hand side."""
-    U = np.zeros_like(B)
-    R = B.copy()
-    goal = tol * np.linalg.norm(B, axis=0)
-    Z = _v_cycle(levels, coarse_factor, R)
-    D = Z.copy()
-    rz = np.einsum("ij,ij->j", R, Z)
-    for _ in range(max_iterations):
-        if (np.linalg.norm(R, axis=0) <= goal).all():
-            break
-        Q = A @ D
-        dq = np.einsum("ij,ij->j", D, Q)
-        alpha = np.divide(rz, dq, out=np.zeros_like(rz), where=dq > 0)
-        Q *= alpha
-        R -= Q                                    # R -= alpha A D
-        Q = np.multiply(D, alpha, out=Q)
-        U += Q                                    # U += alpha D
-        Z = _v_cycle(levels, coarse_factor, R)
-        rz_new = np.einsum("ij,ij->j", R, Z)
-        beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
-        D *= beta
-        D += Z                                    # D = Z + beta D
-        rz = rz_new
-    return U
-### END SOLUTION
-
-
-# Exercise 2.4 (4 points): the fast solver, one multigrid preconditioner for every column
-def multigrid_solve(A, B, labels, tol=1e-10, max_iterations=200, progress=False):
-    """Solve ``A U = B`` for all columns at once, to a relative residual of ``tol``.
-
-    The reference runs conjugate gradients on every column simultaneously, preconditioned
-    by one multigrid V-cycle built once for all of them: coarse grids of every other node,
-    trilinear interpolation ``P`` between levels, coarse matrices ``P^T A P``, two damped
-    Jacobi sweeps before and after each coarse correction, a dense Cholesky solve on the
-    coarsest grid. Its iteration count does not grow with the resolution.
-
-    Parameters
-    ----------
-    A : (n, n) scipy.sparse matrix
-        The symmetric positive definite matrix of :func:`laplace_system`.
-    B : (n, m) ndarray or scipy.sparse matrix
-        Right-hand sides, one column per cage vertex.
-    labels : (nx, ny, nz) int8
-        The grid's labels: row ``r`` of ``A`` is the r-th INSIDE node in C order (for
-        building the coarse grids; a solver that does not need them may ignore them).
-    tol : float
-        Stop when ``|B_j - A U_j| <= tol |B_j|`` (Euclidean norms) for every column j.
-    max_iterations : int
-    progress : bool
-        Show a tqdm progress bar.
-
-    Returns
-    -------
-    U : (n, m) float64
-
-    Hint: any method that factorises or preconditions once and serves every column is
-    accepted and graded by the residual it reaches. A sparse LU (``scipy.sparse.linalg.splu``)
-    is the shortest, but at 64^3 its factorisation takes minutes and gigabytes; conjugate
-    gradients on the columns of a block are plain array arithmetic (``alpha`` and ``beta``
-    become one value per column).
-    """
-    ### BEGIN SOLUTION
-    B = _as_dense_columns(B)
-    A = sp.csr_matrix(A)
-    levels, coarse_factor = _hierarchy(A, np.asarray(labels) == INSIDE)
-    U = np.zeros_like(B)
-    # Columns in blocks whose arrays stay below BLOCK_ENTRIES entries: small temporaries
-    # are recycled by the allocator, large ones cost fresh memory pages at every step.
-    block = max(1, BLOCK_ENTRIES // max(1, A.shape[0]))
-    bar = tqdm(total=B.shape[1], desc="multigrid CG (columns)", disable=not progress)
-    for start in range(0, B.shape[1], block):
-        cols = slice(start, min(start + block, B.shape[1]))
-        U[:, cols] = _block_cg(A, B[:, cols], levels, coarse_factor, tol, max_iterations)
-        bar.update(cols.stop - cols.start)
-    bar.close()
-    return U
-    ### END SOLUTION
-
-
-# Exercise 2.5 (2 points): trilinear interpolation weights
-def trilinear_weights(P, origin, h, shape):
-    """Trilinear interpolation from the grid's nodes to the points P, as a sparse matrix.
-
-    A point in the cell with lowest corner ``(i, j, k)``, at fractions ``(s, t, u)`` of the
-    cell along x, y, z, gets weight ``(1 - s or s) (1 - t or t) (1 - u or u)`` on each of
-    the cell's eight corners. A point on a cell's face belongs to either cell (the weights
-    agree); a point on the grid's last node plane uses the last cell.
-
-    Parameters
-    ----------
-    P : (n, 3) array_like
-        Points inside the grid.
-    origin : (3,) float64, h : float, shape : tuple of 3 ints
-        The grid of :func:`make_grid`.
-
-    Returns
-    -------
-    T : (n, N) scipy.sparse.csr_matrix, N = nx ny nz
-        ``T @ values`` interpolates node values (N, ...) at the points. Every row holds
-        non-negative weights summing to one, and reproduces linear functions.
-
-    Not the value of the nearest node or of the cell's lowest corner: that is only first
-    order and jumps from cell to cell.
-    """
-    P = as_points(P)
-    ### BEGIN SOLUTION
-    x = (P - np.asarray(origin)) / h
-    cell = np.clip(np.floor(x).astype(np.int64), 0, np.array(shape) - 2)
-    frac = x - cell
-    rows, cols, vals = [], [], []
-    for corner in np.ndindex(2, 2, 2):
-        c = np.array(corner)
-        weight = np.prod(np.where(c == 1, frac, 1.0 - frac), axis=1)
-        rows.append(np.arange(len(P)))
-        cols.append(np.ravel_multi_index((cell + c).T, shape))
-        vals.append(weight)
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(len(P), int(np.prod(shape))))
-    ### END SOLUTION
-
-
-### BEGIN SOLUTION
-def _check_inside(P, V, F):
-    """Indices of the points on the cage; raise CageError naming the points outside it."""
-    _, _, distance = closest_points(P, V, F)
-    on_cage = distance <= ON_CAGE_EPS * cage_scale(V)
-    outside = ~on_cage & (winding_number(P, V, F) < 0.5)
-    if outside.any():
-        j = int(np.flatnonzero(outside)[0])
-        raise CageError(f"{int(outside.sum())} of {len(P)} point(s) are outside the cage, first "
-                        f"point {j} at {P[j].tolist()}: harmonic coordinates are defined inside "
-                        "the cage only (use mean value coordinates outside, chapter 1).")
-    return np.flatnonzero(on_cage)
-### END SOLUTION
-
-
-# Exercise 2.6 (4 points): harmonic coordinates of query points
-def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, progress=False, order=2):
-    """Harmonic coordinates of points inside a closed cage, computed on a voxel grid.
-
-    Parameters
-    ----------
-    P : (n, 3) array_like
-        Query points, inside the cage or on it.
-    V : (m, 3) array_like
-        Cage vertices.
-    F : (t, 3) array_like of int
-        Cage triangles: closed, manifold, counter-clockwise seen from outside.
-    resolution : int
-        Grid cells along the longest side of the cage's bounding box (see :func:`make_grid`).
-    solver : {"multigrid", "averaging"}
-        :func:`multigrid_solve` (fast) or :func:`iterative_averaging` (the lecture's).
-    margin : int
-        Cells of the grid outside the bounding box on each side.
-    progress : bool
-        Show the solver's progress (tqdm).
-    order : {2, 1}
-        2 (the default): the Shortley-Weller system (:func:`shortley_weller_system`) and the
-        cut-cell interpolation (:func:`cut_cell_weights`): the coordinates converge like
-        ``h^2`` and reproduce linear functions exactly (to the solver's tolerance).
-        1: BOUNDARY nodes carry the hat functions of their closest cage point
-        (:func:`laplace_system`, :func:`boundary_values`) and the interpolation is
-        trilinear: the coordinates and linear reproduction converge like ``h``.
-
-    Returns
-    -------
-    W : (n, m) float64
-        ``W[p, i]`` approximates the harmonic coordinate of cage vertex ``i`` at point ``p``:
-        non-negative, rows summing to one (to the solver's tolerance), the hat functions
-        exactly on the cage; ``W @ V`` reproduces P to the solver's tolerance (order 2) or
-        up to an error of order ``h`` (order 1).
-
-    Raises
-    ------
-    CageError
-        For a bad cage (open, inward, degenerate...), bad arrays, and points outside the
-        cage (harmonic coordinates are defined inside only).
-
-    Examples
-    --------
-    >>> from cagelab import box_cage
-    >>> V, F = box_cage()
-    >>> W = harmonic_coordinates([[0.2, 0.3, 0.4]], V, F, resolution=16)
-    >>> bool(abs(W.sum() - 1) < 1e-8 and W.min() >= 0)
-    True
-
-    Hint: first the points: those on the cage (within ``ON_CAGE_EPS`` times the cage's
-    size, :func:`closest_points`) get :func:`boundary_values` directly; any other point whose
-    winding number is below 1/2 is outside: raise a ``CageError`` that says so and names it.
-    Then :func:`make_grid`, :func:`classify_nodes`, :func:`boundary_values` at the BOUNDARY
-    nodes, :func:`laplace_system`, a solver, and :func:`trilinear_weights` split into its
-    INSIDE and BOUNDARY columns.
-    """
-    P = as_points(P)
-    V, F = as_cage(V, F, require_outward=True)
-    if solver not in ("multigrid", "averaging"):
-        raise CageError(f"solver must be 'multigrid' or 'averaging', got {solver!r}.")
-    if order not in (1, 2):
-        raise CageError(f"order must be 1 or 2, got {order!r}.")
-    ### BEGIN SOLUTION
-    on_cage = _check_inside(P, V, F)
-    origin, h, shape = make_grid(V, resolution, margin)
-    labels = classify_nodes(V, F, origin, h, shape)
-    if order == 2:
-        A, B, inside = shortley_weller_system(V, F, origin, h, labels)
-    else:
-        A, C, inside, boundary = laplace_system(labels)
-        G = boundary_values(node_positions(origin, h, shape, boundary), V, F)
-        B = C @ G
-    if solver == "multigrid":
-        U = multigrid_solve(A, B, labels, progress=progress)
-    else:
-        U = iterative_averaging(A, B, progress=progress)
-    if order == 2:
-        T, H = cut_cell_weights(P, V, F, origin, h, labels)
-        W = T @ U + H.toarray()
-    else:
-        T = trilinear_weights(P, origin, h, shape)
-        W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
-    if on_cage.size:
-        W[on_cage] = boundary_values(P[on_cage], V, F).toarray()
-    return W
-    ### END SOLUTION

@@ -107,3 +107,45 @@ def hc(impl, name, P, resolution, key=None):
             return W
         _CACHE[cache_key] = W
     return _CACHE[cache_key]
+
+
+def first_crossings(X0, X1, V, F):
+    """The test's own segment-cage intersection, every segment against every triangle
+    (Cramer's rule on [e1, e2, -d]): for segments X0 (k, 3) -> X1 (k, 3), the parameter
+    tau (k,) of the crossing nearest X0 (infinity if none) and the hat functions (k, m)
+    there."""
+    T = V[F]
+    A, e1, e2 = T[None, :, 0], T[None, :, 1] - T[None, :, 0], T[None, :, 2] - T[None, :, 0]
+    d, o = (X1 - X0)[:, None], X0[:, None] - A
+    M = np.stack(np.broadcast_arrays(e1, e2, -d), axis=-1)                # (k, t, 3, 3)
+    det = np.linalg.det(M)
+    ok = np.abs(det) > 1e-14
+    sol = np.linalg.solve(np.where(ok[..., None, None], M, np.eye(3)), o[..., None])[..., 0]
+    u, v, tau = sol[..., 0], sol[..., 1], sol[..., 2]
+    slack = 1e-9
+    hit = ok & (u >= -slack) & (v >= -slack) & (u + v <= 1 + slack) & (tau >= -slack) & (tau <= 1 + slack)
+    tau = np.where(hit, tau, np.inf)
+    face = tau.argmin(axis=1)
+    rows = np.arange(len(X0))
+    b = np.clip(np.stack([1 - u - v, u, v], -1)[rows, face], 0, None)
+    b /= b.sum(axis=1, keepdims=True)
+    H = np.zeros((len(X0), len(V)))
+    np.add.at(H, (rows[:, None], F[face]), b)
+    return tau[rows, face], H
+
+
+def cut_edges(V, F, labels, origin, h):
+    """The test's view of the Shortley-Weller cuts: for every grid edge from an INSIDE node
+    to a BOUNDARY node, its row (the INSIDE node's rank), theta (cells) and the hat
+    functions (k, m) at the crossing."""
+    shape = labels.shape
+    inside = np.flatnonzero(labels == INSIDE)
+    ijk = np.stack(np.unravel_index(inside, shape), axis=1)
+    rows, X0, X1 = [], [], []
+    for step in np.vstack([np.eye(3, dtype=int), -np.eye(3, dtype=int)]):
+        cut = labels[tuple((ijk + step).T)] == BOUNDARY
+        rows.append(np.flatnonzero(cut))
+        X0.append(origin + h * ijk[cut])
+        X1.append(origin + h * (ijk[cut] + step))
+    theta, H = first_crossings(np.vstack(X0), np.vstack(X1), V, F)
+    return np.concatenate(rows), theta, H

@@ -27,7 +27,7 @@ def labels_of(impl, V, F, resolution):
 
 # --------------------------------------------------- Exercise 2.1: classifying the nodes
 
-@ex("2.1", points=1)
+@ex("2.1", points=0.75)
 def test_inside_nodes_have_winding_number_one(impl):
     """A node is INSIDE exactly when its winding number is 1 (> 0.5) and it is not on the
     cage; box, L, rotated notched box and the ant's cage at resolution 12."""
@@ -40,7 +40,7 @@ def test_inside_nodes_have_winding_number_one(impl):
     each_cage(GRID_CAGES, test)
 
 
-@ex("2.1", points=1)
+@ex("2.1", points=0.75)
 def test_boundary_nodes_are_outside_and_near(impl):
     """BOUNDARY nodes are outside the cage or on it, within sqrt(3) h of it; every such node
     is BOUNDARY, not OUTSIDE (distances relative 1e-9; nodes within 1e-6 h of the limit are
@@ -65,7 +65,7 @@ def _cells_with(labels, kind):
                    for a in (0, 1) for b in (0, 1) for c in (0, 1)], axis=0)
 
 
-@ex("2.1", points=1)
+@ex("2.1", points=0.75)
 def test_no_cell_touches_inside_and_outside(impl):
     """No cell has both an INSIDE and an OUTSIDE corner (so the six neighbours of an INSIDE
     node have values), and the nodes on the grid's border are OUTSIDE; resolutions 8 and 16."""
@@ -86,7 +86,7 @@ def test_no_cell_touches_inside_and_outside(impl):
     each_cage(GRID_CAGES, test)
 
 
-@ex("2.1", points=1)
+@ex("2.1", points=0.75)
 def test_cells_of_inside_points_have_values(impl):
     """Every cell holding a point inside the cage has its eight corners INSIDE or BOUNDARY,
     also where the ant's legs are thinner than a cell (resolution 6 to 16)."""

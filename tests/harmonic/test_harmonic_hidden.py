@@ -15,7 +15,7 @@ SETTINGS = settings(max_examples=6, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
-@pytest.mark.exercise("2.4", points=1)
+@pytest.mark.exercise("2.4", points=0.5)
 @SETTINGS
 @given(seed=st.integers(0, 10**6), n=st.integers(6, 30), resolution=st.integers(8, 20),
        tol=st.sampled_from([1e-6, 1e-9, 1e-11]))

@@ -54,8 +54,10 @@ def test_partition_of_unity(impl):
 @ex("2.6", points=0.5)
 def test_linear_reproduction_converges(impl):
     """|sum_i h_i(p) v_i - p| <= sqrt(3) h per coordinate at resolutions 8, 16 and 32, and the
-    largest error shrinks with an observed order of at least 0.6 (it is about 1) over them
-    (ant's cage, rotated L)."""
+    largest error shrinks with an observed order of at least 0.6 (about 1 for boundary nodes
+    that copy their closest cage point) unless it is already at the solver's tolerance
+    (1e-8 of the cage's size: the Shortley-Weller default reproduces linear functions
+    exactly); ant's cage, rotated L."""
     resolutions = np.array([8, 16, 32])
     def test(name, V, F):
         P = sample(name, 100)
@@ -68,6 +70,8 @@ def test_linear_reproduction_converges(impl):
                         points=P, hint="values in units of h: are the boundary values the hat "
                         "functions of the closest cage point?")
             errors.append(error.max())
+        if max(errors) <= 1e-8 * size(V):
+            return
         order = -np.polyfit(np.log(resolutions), np.log(errors), 1)[0]
         check_all(f"observed order of linear reproduction >= 0.6 (errors {np.array(errors)})",
                   [order >= 0.6], [order])

@@ -109,7 +109,7 @@ def test_multigrid_agrees_with_a_direct_solve(impl):
         check_close(f"[{name} cage] fast solution = direct solution", U, exact, 1e-8)
 
 
-@ex("2.4", points=1)
+@ex("2.4", points=0.5)
 def test_multigrid_partition_of_unity_and_bounds(impl):
     """Rows of U sum to one (1e-8) and lie in [0, 1] (1e-9): the discrete maximum principle,
     L cage at resolution 20 and the box at 16."""

@@ -1,6 +1,11 @@
 """Wrong implementations of chapter 2 the autograder must catch (see mutants.py for the
 format): the mistakes the issue names, and a few typical ones."""
 
+NEAREST_VERTEX_AT_CUTS = (
+    "    row, _, theta, G = grid_cuts(V, F, origin, h, labels)\n"
+    "    G = sp.csr_matrix((np.ones(G.shape[0]), (np.arange(G.shape[0]), np.asarray(G.argmax(axis=1)).ravel())),\n"
+    "                      shape=G.shape)\n")
+
 NEAREST_VERTEX = '''    d = np.linalg.norm(X[:, None, :] - V[None], axis=2)
     nearest = d.argmin(axis=1)
     face = (F[None] == nearest[:, None, None]).any(axis=2).argmax(axis=1)
@@ -42,4 +47,20 @@ MUTANTS = [
         ("    if outside.any():\n        j = int(np.flatnonzero(outside)[0])",
          "    if False:\n        j = int(np.flatnonzero(outside)[0])"),
     ], ["test_points_outside_raise"]),
+    ("Shortley-Weller cut distance taken as h (theta = 1)", "harmonic", [
+        ("    weight = 1.0 / theta\n", "    weight = np.ones_like(theta)\n"),
+    ], ["test_shortley_weller_matrix", "test_shortley_weller_exact_for_linear_functions"]),
+    ("cut point's value taken from the nearest cage vertex", "harmonic", [
+        ("    row, _, theta, G = grid_cuts(V, F, origin, h, labels)\n", NEAREST_VERTEX_AT_CUTS),
+    ], ["test_shortley_weller_right_hand_side", "test_shortley_weller_exact_for_linear_functions"]),
+    ("Shortley-Weller rows scaled like the textbook's 2 / (a + b): A not symmetric", "harmonic", [
+        ("    return A, (to_row @ G).tocsr(), inside\n",
+         "    scale = sp.diags(6.0 / A.diagonal())\n    return (scale @ A).tocsr(), (scale @ to_row @ G).tocsr(), inside\n"),
+    ], ["test_shortley_weller_matrix"]),
+    ("a cut adds 1 / theta to the diagonal but keeps the missing neighbour's 1", "harmonic", [
+        ("np.bincount(row, weight - 1.0, len(inside))", "np.bincount(row, weight, len(inside))"),
+    ], ["test_shortley_weller_matrix", "test_shortley_weller_maximum_principle"]),
+    ("a cut's 1 / theta subtracted from the diagonal: no longer an M-matrix", "harmonic", [
+        ("np.bincount(row, weight - 1.0, len(inside))", "np.bincount(row, 1.0 - weight, len(inside))"),
+    ], ["test_shortley_weller_matrix", "test_shortley_weller_maximum_principle"]),
 ]
