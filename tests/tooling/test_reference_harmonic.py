@@ -1,6 +1,7 @@
 """The chapter 2 reference beyond what students are graded on: its errors on bad input, the
-two solvers against each other and against a direct solve, the given laplace_system, and
-the grid's convention. (Run on solutions/ only.)"""
+two solvers against each other and against a direct solve, the given laplace_system, the
+grid's convention, and the second-order scheme (its convergence order against the first
+order's, exact linear reproduction, the given cut_cell_weights). (Run on solutions/ only.)"""
 
 import numpy as np
 import pytest
@@ -40,7 +41,7 @@ def test_inward_cage_is_refused(ref):
 
 
 @pytest.mark.parametrize("option, value", [("resolution", 1), ("resolution", 2.5), ("margin", 0),
-                                           ("solver", "splu")])
+                                           ("solver", "splu"), ("order", 3)])
 def test_bad_options_are_named(ref, option, value):
     with pytest.raises(CageError, match=option):
         ref.harmonic_coordinates([[0.0, 0, 0]], *box_cage(), **{option: value})
@@ -131,3 +132,68 @@ def test_points_on_the_cage_near_the_boundary_layer(ref):
     _, h, _ = ref.make_grid(V, 16)
     assert np.abs(W_in - W_on).max() < 0.5
     assert np.abs(W_in @ V - W_on @ V).max() < np.sqrt(3) * h
+
+
+def _rotated(V, seed=4):
+    Q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return V @ Q.T
+
+
+def _observed_order(ref, V, F, P, order):
+    """Self-convergence at resolutions 16, 32, 64 (nested grids: no finer reference needed):
+    log2 of max |W_16 - W_32| over max |W_32 - W_64|, and the two differences."""
+    W = [ref.harmonic_coordinates(P, V, F, resolution=r, order=order) for r in (16, 32, 64)]
+    coarse, fine = np.abs(W[0] - W[1]).max(), np.abs(W[1] - W[2]).max()
+    return np.log2(coarse / fine), coarse, fine
+
+
+def test_second_order_convergence_on_a_rotated_box(ref):
+    """The coordinates themselves converge at order >= 1.8 with Shortley-Weller (16, 32, 64
+    on a turned box; linear reproduction cannot show it, being exact), at order about 1 with
+    closest-point boundary values. About 10 s."""
+    V, F = box_cage()
+    V = _rotated(V)
+    P = inside_points(V, F, 200, seed=3)
+    second, *d2 = _observed_order(ref, V, F, P, order=2)
+    first, *d1 = _observed_order(ref, V, F, P, order=1)
+    assert second >= 1.8, (second, d2)
+    assert 0.6 <= first <= 1.5, (first, d1)
+    assert d2[1] < 0.5 * d1[1], (d2, d1)
+
+
+def test_shortley_weller_reproduces_linear_functions(ref):
+    """With the default order 2, W V = P to the solver's tolerance (1e-8 of the size) on a
+    turned L, where order 1 is off by a fraction of h; weights in [0, 1], rows sum to one."""
+    V, F = l_cage()
+    V = _rotated(V)
+    P = inside_points(V, F, 300, seed=5)
+    size = np.linalg.norm(V.max(0) - V.min(0))
+    W2 = ref.harmonic_coordinates(P, V, F, resolution=16)
+    W1 = ref.harmonic_coordinates(P, V, F, resolution=16, order=1)
+    assert np.abs(W2 @ V - P).max() < 1e-8 * size
+    assert np.abs(W1 @ V - P).max() > 1e-3 * size
+    assert W2.min() >= -1e-12 and W2.max() <= 1 + 1e-12
+    assert np.abs(W2.sum(1) - 1).max() < 1e-8
+
+
+def test_cut_cell_weights_are_exact_and_convex(ref):
+    """cut_cell_weights: non-negative, rows summing to one, exact for linear functions
+    (1e-12), also for points a hair inside the faces, where they give the hat functions."""
+    V, F = CAGES["ant"]
+    origin, h, shape = ref.make_grid(V, 12)
+    labels = ref.classify_nodes(V, F, origin, h, shape)
+    X = ref.node_positions(origin, h, shape, np.flatnonzero(labels == ref.INSIDE))
+    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    N = np.cross(B - A, C - A)
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    size = np.linalg.norm(V.max(0) - V.min(0))
+    faces = (A + B + C) / 3
+    P = np.vstack([inside_points(V, F, 300, seed=6), faces - 1e-9 * size * N])
+    T, H = ref.cut_cell_weights(P, V, F, origin, h, labels)
+    T, H = T.toarray(), H.toarray()
+    assert T.min() >= 0 and H.min() >= 0
+    assert np.abs(T.sum(1) + H.sum(1) - 1).max() < 1e-12
+    assert np.abs(T @ X + H @ V - P).max() < 1e-12 * size
+    own = H[-len(F):][np.arange(len(F))[:, None], F]             # (t, 3): the face's corners
+    assert np.abs(own.sum(axis=1) - 1).max() < 1e-6
+
