@@ -8,21 +8,32 @@ There is no closed form; we solve on a regular grid of nodes, spacing ``h``:
 1. lay a grid over the cage's bounding box, with a margin, and label every node INSIDE
    (an unknown), BOUNDARY (outside or on the cage, but within one cell diagonal of it: a
    known value) or OUTSIDE (unused), see :func:`classify_nodes`;
-2. give every BOUNDARY node the hat functions of the cage point closest to it
-   (:func:`boundary_values`);
-3. write the discrete Laplace equation at every INSIDE node, "each node is the average of
-   its six neighbours" (:func:`laplace_system`), and solve it for all cage vertices at once,
-   slowly by iterative averaging (:func:`iterative_averaging`, one of the lecture's two ways,
-   the other being a linear solve) or fast with conjugate gradients preconditioned by one
-   multigrid cycle (:func:`multigrid_solve`);
-4. interpolate the node values trilinearly at the query points (:func:`trilinear_weights`).
+2. write the discrete Laplace equation at every INSIDE node, "each node is the average of
+   its six neighbours", with the values next to the cage given in one of two ways:
+
+   * first order (:func:`laplace_system`, :func:`boundary_values`): every BOUNDARY node
+     carries the hat functions of the cage point closest to it;
+   * second order, the default (:func:`shortley_weller_system`): the BOUNDARY neighbour is
+     replaced by the point where the grid edge crosses the cage (:func:`grid_cuts`), at
+     its true distance, carrying the hat functions there (Shortley and Weller 1938);
+
+3. solve it for all cage vertices at once, slowly by iterative averaging
+   (:func:`iterative_averaging`, one of the lecture's two ways, the other being a linear
+   solve) or fast with conjugate gradients preconditioned by one multigrid cycle
+   (:func:`multigrid_solve`);
+4. interpolate the node values at the query points: trilinearly (:func:`trilinear_weights`)
+   in the first-order scheme, with the matching cut-cell weights (:func:`cut_cell_weights`)
+   in the second-order one.
 
 The result (:func:`harmonic_coordinates`) is, up to the discretisation, non-negative (the
 discrete maximum principle), a partition of unity (the system is linear, its solution unique,
 and the boundary values sum to one), equal to the hat functions on the cage and more local
-than mean value coordinates. Linear reproduction holds only up to the grid: a BOUNDARY
-node carries the value of a cage point up to ``sqrt(3) h`` away, so the error shrinks like
-``h``. Harmonic coordinates are defined inside the cage only.
+than mean value coordinates. In the first-order scheme a BOUNDARY node carries the value of
+a cage point up to ``sqrt(3) h`` away, so the coordinates and linear reproduction converge
+like ``h``; the second-order stencil and its interpolation are exact for linear functions,
+so linear reproduction holds to the solver's tolerance, and the coordinates converge like
+``h^2`` (slower near a concave edge of the cage, where they are singular). Harmonic
+coordinates are defined inside the cage only.
 
 Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles counter-clockwise seen
 from outside, ``P`` (n, 3) query points. Grid nodes are numbered in C order: node
@@ -343,7 +354,8 @@ def boundary_values(X, V, F):
 
 
 def laplace_system(labels):
-    """The discrete Laplace equation at the INSIDE nodes of a labelled grid.
+    """The discrete Laplace equation at the INSIDE nodes of a labelled grid (the first-order
+    scheme; :func:`shortley_weller_system` builds the second-order one from it).
 
     At an INSIDE node with value ``u_0`` and neighbours ``u_1 .. u_6`` (one cell away along
     +-x, +-y, +-z), the second differences give ``6 u_0 - (u_1 + ... + u_6) = 0`` (times
@@ -726,9 +738,10 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
     Hint: first the points: those on the cage (within ``ON_CAGE_EPS`` times the cage's
     size, :func:`closest_points`) get :func:`boundary_values` directly; any other point whose
     winding number is below 1/2 is outside: raise a ``CageError`` that says so and names it.
-    Then :func:`make_grid`, :func:`classify_nodes`, :func:`boundary_values` at the BOUNDARY
-    nodes, :func:`laplace_system`, a solver, and :func:`trilinear_weights` split into its
-    INSIDE and BOUNDARY columns.
+    Then :func:`make_grid` and :func:`classify_nodes`; for order 2
+    :func:`shortley_weller_system`, a solver and :func:`cut_cell_weights`; for order 1
+    :func:`boundary_values` at the BOUNDARY nodes, :func:`laplace_system`, a solver, and
+    :func:`trilinear_weights` split into its INSIDE and BOUNDARY columns.
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=True)
