@@ -95,12 +95,13 @@ def on_cage_points(V, F, seed=3):
 _CACHE = {}
 
 
-def hc(impl, name, P, resolution, key=None):
-    """harmonic_coordinates of P in the named cage, checked for shape, cached by key."""
+def hc(impl, name, P, resolution, key=None, **options):
+    """harmonic_coordinates of P in the named cage (options: e.g. order), checked for shape,
+    cached by key."""
     V, F = TEST_CAGES[name]
-    cache_key = (id(impl), name, resolution, key)
+    cache_key = (id(impl), name, resolution, key, tuple(sorted(options.items())))
     if key is None or cache_key not in _CACHE:
-        W = call(impl.harmonic.harmonic_coordinates, P, V, F, resolution=resolution)
+        W = call(impl.harmonic.harmonic_coordinates, P, V, F, resolution=resolution, **options)
         check_shape(f"harmonic_coordinates(P {np.shape(P)}, V {V.shape}, F {F.shape})", W,
                     (len(P), len(V)))
         if key is None:

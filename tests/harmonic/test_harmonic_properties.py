@@ -53,28 +53,31 @@ def test_partition_of_unity(impl):
 
 @ex("2.6", points=0.5)
 def test_linear_reproduction_converges(impl):
-    """|sum_i h_i(p) v_i - p| <= sqrt(3) h per coordinate at resolutions 8, 16 and 32, and the
-    largest error shrinks with an observed order of at least 0.6 (about 1 for boundary nodes
-    that copy their closest cage point) unless it is already at the solver's tolerance
-    (1e-8 of the cage's size: the Shortley-Weller default reproduces linear functions
-    exactly); ant's cage, rotated L."""
+    """Both schemes (order=2, the default, and order=1): |sum_i h_i(p) v_i - p| <= sqrt(3) h
+    per coordinate at resolutions 8, 16 and 32, and the largest error shrinks with an
+    observed order of at least 0.6 (about 1 for order 1, whose boundary nodes copy their
+    closest cage point) unless it is already at the solver's tolerance (1e-8 of the cage's
+    size, as order 2 gives: its stencil and interpolation are exact for linear functions);
+    ant's cage, rotated L."""
     resolutions = np.array([8, 16, 32])
     def test(name, V, F):
         P = sample(name, 100)
-        errors = []
-        for r in resolutions:
-            W = hc(impl, name, P, int(r), key="convergence")
-            _, h, _, _ = grid_nodes(impl, V, int(r))
-            error = np.abs(W @ V - P)
-            check_close(f"linear reproduction within sqrt(3) h at resolution {r}", error / h, 0.0, SQRT3,
-                        points=P, hint="values in units of h: are the boundary values the hat "
-                        "functions of the closest cage point?")
-            errors.append(error.max())
-        if max(errors) <= 1e-8 * size(V):
-            return
-        order = -np.polyfit(np.log(resolutions), np.log(errors), 1)[0]
-        check_all(f"observed order of linear reproduction >= 0.6 (errors {np.array(errors)})",
-                  [order >= 0.6], [order])
+        for order in (2, 1):
+            errors = []
+            for r in resolutions:
+                W = hc(impl, name, P, int(r), key="convergence", order=order)
+                _, h, _, _ = grid_nodes(impl, V, int(r))
+                error = np.abs(W @ V - P)
+                check_close(f"order {order}: linear reproduction within sqrt(3) h at resolution {r}",
+                            error / h, 0.0, SQRT3, points=P, hint="values in units of h: are the "
+                            "boundary values the hat functions of the closest cage point (order 1), "
+                            "of the cut points (order 2)?")
+                errors.append(error.max())
+            if max(errors) <= 1e-8 * size(V):
+                continue
+            observed = -np.polyfit(np.log(resolutions), np.log(errors), 1)[0]
+            check_all(f"order {order}: observed order of linear reproduction >= 0.6 (errors "
+                      f"{np.array(errors)})", [observed >= 0.6], [observed])
     each_cage(["ant", "rotated L"], test)
 
 

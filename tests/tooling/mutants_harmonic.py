@@ -42,7 +42,7 @@ MUTANTS = [
         ("    bary, dist2 = _closest_on_triangles(X, T[face, 0], T[face, 1], T[face, 2])\n",
          "    bary, dist2 = _closest_on_triangles(X, T[face, 0], T[face, 1], T[face, 2])\n"
          "    bary = bary * np.linalg.norm(np.cross(T[face, 1] - T[face, 0], T[face, 2] - T[face, 0]), axis=1)[:, None]\n"),
-    ], ["test_closest_points_on_the_cage", "test_partition_of_unity"]),
+    ], ["test_closest_points_on_the_cage", "test_interpolates_the_hat_functions_on_the_cage"]),
     ("points outside the cage not rejected", "harmonic", [
         ("    if outside.any():\n        j = int(np.flatnonzero(outside)[0])",
          "    if False:\n        j = int(np.flatnonzero(outside)[0])"),
