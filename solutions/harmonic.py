@@ -74,6 +74,11 @@ BLOCK_ENTRIES = 1 << 19
 #: floor that only guards the division by it (an INSIDE node is off the cage).
 MIN_CUT = 1e-12
 
+#: Segments meet triangles whose barycentric coordinates at the crossing are down to
+#: -CROSSING_SLACK (and at parameters up to 1 + CROSSING_SLACK): a segment through an edge or
+#: a corner shared by two triangles must not slip between them (both give the same point).
+CROSSING_SLACK = 1e-10
+
 #: Segment-triangle pairs whose bounding boxes are compared at once when segments are
 #: intersected with the cage (a few bytes a pair).
 CANDIDATES_PER_CHUNK = 1 << 20
@@ -798,10 +803,7 @@ def _first_crossings(X0, X1, V, F):
         The crossing's barycentric coordinates in that triangle (non-negative, summing to one).
     """
     T = V[F]                                                   # (t, 3 corners, 3)
-    # Rays through a shared edge or corner must not slip between two triangles: accept
-    # barycentric coordinates a hair below zero (either triangle then gives the same point).
-    slack = 1e-10
-    grow = slack * cage_scale(V)
+    grow = CROSSING_SLACK * cage_scale(V)                      # the boxes, as slack as the test
     low, high = T.min(axis=1) - grow, T.max(axis=1) + grow
     k = len(X0)
     tau = np.full(k, np.inf)
@@ -822,7 +824,7 @@ def _first_crossings(X0, X1, V, F):
     return tau, face, bary
 
 
-def _segment_triangle(X0, X1, T, slack=1e-10):
+def _segment_triangle(X0, X1, T, slack=CROSSING_SLACK):
     """Möller-Trumbore intersection of segments [X0, X1] (k, 3) with triangles T (k, 3, 3):
     parameters tau (k,) in [0, 1] (infinity where they miss, or are parallel) and the
     barycentric coordinates (k, 3) of the crossing, clipped to be non-negative."""
