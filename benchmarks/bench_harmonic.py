@@ -63,8 +63,7 @@ origin, h, shape = hc.make_grid(V, resolution)
 labels = hc.classify_nodes(V, F, origin, h, shape)
 t.append(time.perf_counter())
 if order == 2:
-    A, B, inside = hc.shortley_weller_system(V, F, origin, h, labels)
-    boundary = np.flatnonzero(labels == hc.BOUNDARY)
+    A, B, scale = hc.unit_diagonal(*hc.shortley_weller_system(V, F, origin, h, labels)[:2])
 else:
     A, C, inside, boundary = hc.laplace_system(labels)
     G = hc.boundary_values(hc.node_positions(origin, h, shape, boundary), V, F)
@@ -75,12 +74,12 @@ U = hc.multigrid_solve(A, B, labels)
 t.append(time.perf_counter())
 if order == 2:
     T, H = hc.cut_cell_weights(P, V, F, origin, h, labels)
-    W = T @ U + H.toarray()
+    W = T @ (scale[:, None] * U) + H.toarray()
 else:
     T = hc.trilinear_weights(P, origin, h, shape)
     W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
 t.append(time.perf_counter())
-result = dict(shape=shape, unknowns=int(A.shape[0]), boundary=int(len(boundary)),
+result = dict(shape=shape, unknowns=int(A.shape[0]),
               labels=t[1] - t[0], values=t[2] - t[1], solve=t[3] - t[2], interpolate=t[4] - t[3],
               total=t[4] - t[0], peak_mb=vm("VmHWM"), before_mb=before,
               unity=float(np.abs(W.sum(1) - 1).max()), minimum=float(W.min()),

@@ -744,7 +744,8 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
     size, :func:`closest_points`) get :func:`boundary_values` directly; any other point whose
     winding number is below 1/2 is outside: raise a ``CageError`` that says so and names it.
     Then :func:`make_grid` and :func:`classify_nodes`; for order 2
-    :func:`shortley_weller_system`, a solver and :func:`cut_cell_weights`; for order 1
+    :func:`shortley_weller_system`, :func:`unit_diagonal`, a solver and
+    :func:`cut_cell_weights`; for order 1
     :func:`boundary_values` at the BOUNDARY nodes, :func:`laplace_system`, a solver, and
     :func:`trilinear_weights` split into its INSIDE and BOUNDARY columns.
     """
@@ -759,7 +760,7 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
     origin, h, shape = make_grid(V, resolution, margin)
     labels = classify_nodes(V, F, origin, h, shape)
     if order == 2:
-        A, B, inside = shortley_weller_system(V, F, origin, h, labels)
+        A, B, scale = unit_diagonal(*shortley_weller_system(V, F, origin, h, labels)[:2])
     else:
         A, C, inside, boundary = laplace_system(labels)
         G = boundary_values(node_positions(origin, h, shape, boundary), V, F)
@@ -770,7 +771,7 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
         U = iterative_averaging(A, B, progress=progress)
     if order == 2:
         T, H = cut_cell_weights(P, V, F, origin, h, labels)
-        W = T @ U + H.toarray()
+        W = T @ (scale[:, None] * U) + H.toarray()
     else:
         T = trilinear_weights(P, origin, h, shape)
         W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
@@ -1013,3 +1014,32 @@ def shortley_weller_system(V, F, origin, h, labels):
     return A, (to_row @ G).tocsr(), inside
     ### END SOLUTION
 
+
+def unit_diagonal(A, B):
+    """The system ``A U = B`` scaled symmetrically to a unit diagonal: ``A_s Y = B_s`` with
+    ``A_s = S A S``, ``B_s = S B``, ``S = diag(1 / sqrt(diag A))``, and ``U = S Y``.
+
+    Next to the cage the Shortley-Weller rows have diagonals up to ``1 / theta`` (thousands
+    of times 6), and their right-hand sides as large: a solver stopped at a relative residual
+    ``|B_j - A U_j| <= tol |B_j|`` then leaves the other rows far less accurate than ``tol``
+    (the partition of unity drifts to 1e-8 at resolution 128 on the ant's cage). Scaled,
+    every row counts alike, the matrix stays symmetric positive definite, and the multigrid
+    preconditioner needs no more cycles.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        Symmetric with a positive diagonal.
+    B : (n, m) scipy.sparse matrix or ndarray
+
+    Returns
+    -------
+    A_s : (n, n) scipy.sparse.csr_matrix
+    B_s : (n, m) scipy.sparse.csr_matrix or ndarray (as B)
+    scale : (n,) float64
+        The diagonal of ``S``: the solution of the original system is ``scale[:, None] * Y``.
+    """
+    scale = 1.0 / np.sqrt(A.diagonal())
+    S = sp.diags(scale)
+    B_s = (S @ B).tocsr() if sp.issparse(B) else scale[:, None] * np.asarray(B)
+    return (S @ A @ S).tocsr(), B_s, scale

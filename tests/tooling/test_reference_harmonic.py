@@ -197,3 +197,19 @@ def test_cut_cell_weights_are_exact_and_convex(ref):
     own = H[-len(F):][np.arange(len(F))[:, None], F]             # (t, 3): the face's corners
     assert np.abs(own.sum(axis=1) - 1).max() < 1e-6
 
+
+
+def test_unit_diagonal_keeps_the_solution(ref):
+    """unit_diagonal: S A S has a unit diagonal and stays symmetric; scale * (its solution)
+    is the solution of A U = B (1e-12), for sparse and dense B."""
+    V, F = _rotated(l_cage()[0]), l_cage()[1]
+    origin, h, shape = ref.make_grid(V, 10)
+    labels = ref.classify_nodes(V, F, origin, h, shape)
+    A, B, _ = ref.shortley_weller_system(V, F, origin, h, labels)
+    exact = spla.splu(sp.csc_matrix(A)).solve(B.toarray())
+    for rhs in (B, B.toarray()):
+        A_s, B_s, scale = ref.unit_diagonal(A, rhs)
+        assert np.abs(A_s.diagonal() - 1).max() < 1e-14 and abs(A_s - A_s.T).max() < 1e-12
+        B_s = B_s.toarray() if sp.issparse(B_s) else B_s
+        Y = spla.splu(sp.csc_matrix(A_s)).solve(B_s)
+        assert np.abs(scale[:, None] * Y - exact).max() < 1e-12
