@@ -43,6 +43,7 @@ from bench_mvc import cpu_model, load_average             # noqa: E402
 CHILD = r"""
 import json, sys, time, importlib.util
 import numpy as np
+import scipy.sparse as sp
 from cagelab.geometry.meshes import load_cage, load_mesh
 
 def vm(key):
@@ -74,7 +75,7 @@ U = hc.multigrid_solve(A, B, labels)
 t.append(time.perf_counter())
 if order == 2:
     T, H = hc.cut_cell_weights(P, V, F, origin, h, labels)
-    W = T @ (scale[:, None] * U) + H.toarray()
+    W = (T @ sp.diags(scale)) @ U + H.toarray()
 else:
     T = hc.trilinear_weights(P, origin, h, shape)
     W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()

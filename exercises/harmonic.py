@@ -718,7 +718,8 @@ def unit_diagonal(A, B):
     A_s : (n, n) scipy.sparse.csr_matrix
     B_s : (n, m) scipy.sparse.csr_matrix or ndarray (as B)
     scale : (n,) float64
-        The diagonal of ``S``: the solution of the original system is ``scale[:, None] * Y``.
+        The diagonal of ``S``: the solution of the original system is ``scale[:, None] * Y``
+        (for an interpolation ``T`` of it, ``(T @ S) @ Y`` spares a copy of Y).
     """
     scale = 1.0 / np.sqrt(A.diagonal())
     S = sp.diags(scale)

@@ -771,7 +771,7 @@ def harmonic_coordinates(P, V, F, resolution=32, solver="multigrid", margin=2, p
         U = iterative_averaging(A, B, progress=progress)
     if order == 2:
         T, H = cut_cell_weights(P, V, F, origin, h, labels)
-        W = T @ (scale[:, None] * U) + H.toarray()
+        W = (T @ sp.diags(scale)) @ U + H.toarray()      # (scaling U itself would copy it)
     else:
         T = trilinear_weights(P, origin, h, shape)
         W = T[:, inside] @ U + (T[:, boundary] @ G).toarray()
@@ -1037,7 +1037,8 @@ def unit_diagonal(A, B):
     A_s : (n, n) scipy.sparse.csr_matrix
     B_s : (n, m) scipy.sparse.csr_matrix or ndarray (as B)
     scale : (n,) float64
-        The diagonal of ``S``: the solution of the original system is ``scale[:, None] * Y``.
+        The diagonal of ``S``: the solution of the original system is ``scale[:, None] * Y``
+        (for an interpolation ``T`` of it, ``(T @ S) @ Y`` spares a copy of Y).
     """
     scale = 1.0 / np.sqrt(A.diagonal())
     S = sp.diags(scale)
