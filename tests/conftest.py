@@ -5,6 +5,7 @@ The implementation under test comes from the ``impl`` fixture of the autograder 
 """
 from __future__ import annotations
 
+import importlib
 import importlib.util
 
 import numpy as np
@@ -100,6 +101,18 @@ def distance_to_planes(P, V, F):
     """(n,) distance from each point to the nearest plane of a cage face."""
     N = face_normals(V, F)
     return np.abs(np.einsum("ntk,tk->nt", P[:, None, :] - V[F[:, 0]][None], N)).min(axis=1)
+
+
+def compiled(module, function):
+    """``cagelab.fast.<module>.<function>``, the course's compiled reference, for tests that
+    compare with another chapter's coordinates. The students' copy of the course leaves
+    ``cagelab/fast/`` out: there the test is skipped, saying it runs at grading."""
+    try:
+        loaded = importlib.import_module(f"cagelab.fast.{module}")
+    except ImportError:
+        pytest.skip(f"compares with the course's compiled {module} (cagelab.fast), which your copy "
+                    "of the course leaves out: this check runs when your work is graded")
+    return getattr(loaded, function)
 
 
 def load_reference(module):
