@@ -384,3 +384,387 @@ def positive_mean_value_coordinates_fast(P, V, F, resolution=RESOLUTION, threads
     with numba_threads(threads) as threads:
         _pmvc_kernel(P, V, F, D, A, int(resolution), orientation, min(threads, len(P)), W)
     return W
+
+
+# ----------------------------------------------------------------------------------------
+# The corrected method (``solutions/pmvc.py``: corrected_positive_mean_value_coordinates):
+# chapter 1's compiled MVC minus the crossings after the first hit, the exits beyond the
+# back triangles sampled by the same adaptive subdivision as the reference.
+
+#: The reference's constants of the corrected method (checked equal by the tests).
+CORRECTION_RESOLUTION = 48
+MAX_DEPTH = 12
+BEYOND = 1e-9
+IN_PLANE_EPS = 1e-15             # chapter 1's threshold of a triangle seen edge-on
+
+
+@njit(**_JIT)
+def _cross_into(a, b, out, k):
+    """out[k] = a x b for a, b (3,)."""
+    out[k, 0] = a[1] * b[2] - a[2] * b[1]
+    out[k, 1] = a[2] * b[0] - a[0] * b[2]
+    out[k, 2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(**_JIT)
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(**_JIT)
+def _mean_vector(C, m):
+    """The integral of omega over the spherical triangle of the corners C (3, 3) (relative
+    to the point) into m (3,): ``sign(det) / 2 sum_j theta_j n_j`` as in the reference.
+    (Scalars only: an array allocated here would cost more than the arithmetic.)"""
+    l0 = math.sqrt(C[0, 0] ** 2 + C[0, 1] ** 2 + C[0, 2] ** 2)
+    l1 = math.sqrt(C[1, 0] ** 2 + C[1, 1] ** 2 + C[1, 2] ** 2)
+    l2 = math.sqrt(C[2, 0] ** 2 + C[2, 1] ** 2 + C[2, 2] ** 2)
+    ax, ay, az = C[0, 0] / l0, C[0, 1] / l0, C[0, 2] / l0
+    bx, by, bz = C[1, 0] / l1, C[1, 1] / l1, C[1, 2] / l1
+    cx, cy, cz = C[2, 0] / l2, C[2, 1] / l2, C[2, 2] / l2
+    m[0] = m[1] = m[2] = 0.0
+    _add_edge(ax, ay, az, bx, by, bz, m)
+    _add_edge(bx, by, bz, cx, cy, cz, m)
+    _add_edge(cx, cy, cz, ax, ay, az, m)
+    det = ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
+    half = 0.5 if det > 0 else (-0.5 if det < 0 else 0.0)
+    m[0] *= half
+    m[1] *= half
+    m[2] *= half
+
+
+@njit(**_JIT)
+def _add_edge(ax, ay, az, bx, by, bz, m):
+    """m += theta n for the arc from the unit vector a to b: its angle theta and the unit
+    normal n of its great circle (a x b normalised)."""
+    chord = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
+    cochord = math.sqrt((ax + bx) ** 2 + (ay + by) ** 2 + (az + bz) ** 2)
+    theta = 2.0 * math.atan2(chord, cochord)
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    scale = theta / math.sqrt(nx * nx + ny * ny + nz * nz)
+    m[0] += scale * nx
+    m[1] += scale * ny
+    m[2] += scale * nz
+
+
+@njit(**_JIT)
+def _solid_angle_of(C):
+    """Unsigned solid angle of the triangle C (3, 3) seen from the origin."""
+    a, b, c = C[0], C[1], C[2]
+    la, lb, lc = math.sqrt(_dot3(a, a)), math.sqrt(_dot3(b, b)), math.sqrt(_dot3(c, c))
+    det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    return abs(2.0 * math.atan2(det, la * lb * lc + _dot3(a, b) * lc + _dot3(b, c) * la + _dot3(c, a) * lb))
+
+
+@njit(**_JIT)
+def _inward_edge_normals(Y, G):
+    """G (3, 3): the normals of the planes through the origin and the edges j -> j + 1 of
+    the triangle Y (3, 3), pointing into its cone."""
+    for j in range(3):
+        _cross_into(Y[j], Y[(j + 1) % 3], G, j)
+    if _dot3(Y[2], G[0]) < 0.0:
+        for j in range(3):
+            for x in range(3):
+                G[j, x] = -G[j, x]
+
+
+@njit(**_JIT)
+def _bounding_cone(Y, axis):
+    """A cone from the origin holding the triangle Y (3, 3): its unit axis into axis (3,)
+    (the sum of the unit corners) and (cos, sin) of its half-angle."""
+    axis[0] = axis[1] = axis[2] = 0.0
+    for k in range(3):
+        length = math.sqrt(_dot3(Y[k], Y[k]))
+        for x in range(3):
+            axis[x] += Y[k, x] / length
+    length = math.sqrt(_dot3(axis, axis))
+    for x in range(3):
+        axis[x] /= length
+    c = 1.0
+    for k in range(3):
+        c = min(c, _dot3(axis, Y[k]) / math.sqrt(_dot3(Y[k], Y[k])))
+    c = max(c - 1e-12, -1.0)              # a margin against rounding: the cone may only grow
+    return c, math.sqrt(1.0 - c * c)
+
+
+@njit(**_JIT)
+def _cones_meet(a1, c1, s1, a2, c2, s2):
+    """Whether two cones (axis, cos, sin of the half-angle) may overlap: the angle between
+    the axes is at most the sum of the half-angles."""
+    if c1 + c2 <= 0.0:                    # the half-angles add up to pi or more
+        return True
+    return _dot3(a1, a2) >= c1 * c2 - s1 * s2
+
+
+@njit(**_JIT)
+def _outside_one_plane(X, G):
+    """True when the three points X (3, 3) lie strictly outside one of the planes G."""
+    for j in range(3):
+        if _dot3(X[0], G[j]) < 0.0 and _dot3(X[1], G[j]) < 0.0 and _dot3(X[2], G[j]) < 0.0:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _exit_hit(C, n_b, h_b, Et, cands, count, m):
+    """The reference's _exit_sample: the ray along the mean vector of the piece C (3, 3),
+    the nearest of the candidate triangles Et[cands[:count]] (t, 3, 3) beyond the back
+    triangle's plane ``x . n_b = h_b``. Returns (triangle or -1, weight, b0, b1, b2) with
+    the corner weights already multiplied by chapter 1's factor 2 |m| / distance."""
+    _mean_vector(C, m)
+    weight = math.sqrt(_dot3(m, m))
+    dx, dy, dz = m[0] / weight, m[1] / weight, m[2] / weight
+    start = h_b / (dx * n_b[0] + dy * n_b[1] + dz * n_b[2]) * (1.0 + BEYOND)
+    best, best_s, bu, bv = -1, np.inf, 0.0, 0.0
+    for c in range(count):
+        j = cands[c]
+        ax, ay, az = Et[j, 0, 0], Et[j, 0, 1], Et[j, 0, 2]
+        e1x, e1y, e1z = Et[j, 1, 0] - ax, Et[j, 1, 1] - ay, Et[j, 1, 2] - az
+        e2x, e2y, e2z = Et[j, 2, 0] - ax, Et[j, 2, 1] - ay, Et[j, 2, 2] - az
+        px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+        det = px * e1x + py * e1y + pz * e1z
+        if det == 0.0:
+            continue
+        # s0 = origin - a = -a; q = s0 x e1
+        qx, qy, qz = -ay * e1z + az * e1y, -az * e1x + ax * e1z, -ax * e1y + ay * e1x
+        u = (-px * ax - py * ay - pz * az) / det
+        v = (qx * dx + qy * dy + qz * dz) / det
+        s = (e2x * qx + e2y * qy + e2z * qz) / det
+        if u >= -HIT_EPS and v >= -HIT_EPS and u + v <= 1.0 + HIT_EPS and s > start and s < best_s:
+            best, best_s, bu, bv = j, s, u, v
+    if best < 0:
+        return -1, 0.0, 0.0, 0.0
+    b0, b1, b2 = max(1.0 - bu - bv, 0.0), max(bu, 0.0), max(bv, 0.0)
+    scale = 2.0 * weight / best_s / (b0 + b1 + b2)
+    return best, b0 * scale, b1 * scale, b2 * scale
+
+
+@njit(**_JIT)
+def _hidden_exits(Et, Gt, cone_axis, cone_cs, facing, F, cell, X, stack, depth, region_start, region_end,
+                  pool, m, Gp):
+    """The reference's hidden_exits into X (m,), for the triangles Et (t, 3, 3) relative to
+    the point, with their inward edge normals Gt (t, 3, 3), bounding cones (cone_axis
+    (t, 3), cone_cs (t, 2) cos and sin of the half-angle) and ``facing`` (t,). The cones
+    only skip the exact tests of :func:`_outside_one_plane` where they cannot succeed.
+
+    Scratch: stack (s, 3, 3) of pieces (depth first, as the reference's list), depth (s,),
+    region_start, region_end (s,) where each piece's candidate list lies in ``pool`` (its
+    siblings share it; a piece writes its own filtered list just past it), m (3,),
+    Gp (3, 3)."""
+    t = Et.shape[0]
+    n_b = np.empty(3)
+    for b in range(t):
+        if facing[b] >= 0:
+            continue
+        e1x, e1y, e1z = Et[b, 1, 0] - Et[b, 0, 0], Et[b, 1, 1] - Et[b, 0, 1], Et[b, 1, 2] - Et[b, 0, 2]
+        e2x, e2y, e2z = Et[b, 2, 0] - Et[b, 0, 0], Et[b, 2, 1] - Et[b, 0, 1], Et[b, 2, 2] - Et[b, 0, 2]
+        n_b[0], n_b[1], n_b[2] = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+        h_b = _dot3(Et[b, 0], n_b)
+        count = 0
+        cb, sb = cone_cs[b, 0], cone_cs[b, 1]
+        for f in range(t):            # fronts with a corner beyond b's plane, near b
+            if facing[f] > 0 and _cones_meet(cone_axis[b], cb, sb, cone_axis[f], cone_cs[f, 0], cone_cs[f, 1]) \
+                    and (_dot3(Et[f, 0], n_b) / h_b > 1.0 + BEYOND
+                                  or _dot3(Et[f, 1], n_b) / h_b > 1.0 + BEYOND
+                                  or _dot3(Et[f, 2], n_b) / h_b > 1.0 + BEYOND):
+                pool[count] = f
+                count += 1
+        stack[0] = Et[b]
+        depth[0], region_start[0], region_end[0] = 0, 0, count
+        top = 1
+        while top > 0:
+            top -= 1
+            C = stack[top]            # (a view: the children overwrite it only once it is used)
+            lo, hi, level = region_start[top], region_end[top], depth[top]
+            _inward_edge_normals(C, Gp)
+            cp, sp = _bounding_cone(C, m)
+            k = 0
+            for c in range(lo, hi):   # the candidates whose cone meets the piece's
+                f = pool[c]
+                if _cones_meet(m, cp, sp, cone_axis[f], cone_cs[f, 0], cone_cs[f, 1]) \
+                        and not (_outside_one_plane(C, Gt[f]) or _outside_one_plane(Et[f], Gp)):
+                    pool[hi + k] = f
+                    k += 1
+            if k > 1 and level < MAX_DEPTH and _solid_angle_of(C) > cell:
+                # The reference's _split order: (a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab);
+                # the first child is written last, over the parent.
+                for x in range(3):
+                    a, b_, c_ = C[0, x], C[1, x], C[2, x]
+                    ab, bc, ca = (a + b_) / 2, (b_ + c_) / 2, (c_ + a) / 2
+                    stack[top + 1, 0, x], stack[top + 1, 1, x], stack[top + 1, 2, x] = ab, b_, bc
+                    stack[top + 2, 0, x], stack[top + 2, 1, x], stack[top + 2, 2, x] = ca, bc, c_
+                    stack[top + 3, 0, x], stack[top + 3, 1, x], stack[top + 3, 2, x] = bc, ca, ab
+                    stack[top, 0, x], stack[top, 1, x], stack[top, 2, x] = a, ab, ca
+                for child in range(4):
+                    depth[top + child] = level + 1
+                    region_start[top + child], region_end[top + child] = hi, hi + k
+                top += 4
+                continue
+            if k > 0:
+                j, w0, w1, w2 = _exit_hit(C, n_b, h_b, Et, pool[hi:hi + k], k, m)
+                if j >= 0:
+                    X[F[j, 0]] += w0
+                    X[F[j, 1]] += w1
+                    X[F[j, 2]] += w2
+
+
+@njit(**_JIT)
+def _solve3(H, g, out):
+    """out = H^-1 g for H (3, 3) symmetric positive definite (Cramer's rule)."""
+    d = H[0, 0] * (H[1, 1] * H[2, 2] - H[1, 2] * H[2, 1]) - H[0, 1] * (H[1, 0] * H[2, 2] - H[1, 2] * H[2, 0]) \
+        + H[0, 2] * (H[1, 0] * H[2, 1] - H[1, 1] * H[2, 0])
+    for col in range(3):
+        M = H.copy()
+        for r in range(3):
+            M[r, col] = g[r]
+        out[col] = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+                    - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+                    + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0])) / d
+
+
+@njit(**_JIT)
+def _restore_linear_precision(row, Xs):
+    """The reference's _restore_linear_precision, in place on row (m,) >= 0 with Xs (m, 3)
+    the vertices minus the point over the cage's size."""
+    m = row.shape[0]
+    lam, g, step = np.zeros(3), np.zeros(3), np.zeros(3)
+    H = np.zeros((3, 3))
+    for _ in range(30):
+        total = 0.0
+        g[:] = 0.0
+        H[:, :] = 0.0
+        for v in range(m):
+            e = row[v] * math.exp(Xs[v, 0] * lam[0] + Xs[v, 1] * lam[1] + Xs[v, 2] * lam[2])
+            total += e
+            for x in range(3):
+                g[x] += e * Xs[v, x]
+                for y in range(3):
+                    H[x, y] += e * Xs[v, x] * Xs[v, y]
+        if max(abs(g[0]), abs(g[1]), abs(g[2])) <= 1e-15 * total:
+            break
+        _solve3(H, g, step)
+        lam -= step
+    for v in range(m):
+        row[v] *= math.exp(Xs[v, 0] * lam[0] + Xs[v, 1] * lam[1] + Xs[v, 2] * lam[2])
+
+
+@njit(**_JIT)
+def _corrected_point(o, V, F, W_mvc, orientation, size, cell, Et, Gt, cone_axis, cone_cs, facing, entries,
+                     X, Xs, stack, depth, region_start, region_end, pool, m, Gp, row):
+    """One point's corrected PMVC into row (m,), from its chapter 1 coordinates W_mvc (m,).
+
+    The closed-form weights of the back triangles and the total S of all triangles' weights
+    come from the mean-vector form ``w = 2 M^-1 m`` (M the corners minus the point), so
+    that ``S W_mvc`` are chapter 1's unnormalised weights."""
+    t, nv = F.shape[0], V.shape[0]
+    for v in range(nv):
+        entries[v] = 0.0
+        X[v] = 0.0
+        for x in range(3):
+            Xs[v, x] = (V[v, x] - o[x]) / size
+    S = 0.0
+    for j in range(t):
+        for k in range(3):
+            for x in range(3):
+                Et[j, k, x] = V[F[j, k], x] - o[x]
+        a, b, c = Et[j, 0], Et[j, 1], Et[j, 2]
+        triple = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+        det_u = orientation * triple / (math.sqrt(_dot3(a, a)) * math.sqrt(_dot3(b, b)) * math.sqrt(_dot3(c, c)))
+        facing[j] = 1 if det_u > IN_PLANE_EPS else (-1 if det_u < -IN_PLANE_EPS else 0)
+        _inward_edge_normals(Et[j], Gt[j])
+        cone_cs[j, 0], cone_cs[j, 1] = _bounding_cone(Et[j], cone_axis[j])
+        if facing[j] == 0:
+            continue
+        _mean_vector(Et[j], m)
+        # M^-1 m by the cofactors: rows b x c, c x a, a x b over det M = triple
+        w0 = ((b[1] * c[2] - b[2] * c[1]) * m[0] + (b[2] * c[0] - b[0] * c[2]) * m[1]
+              + (b[0] * c[1] - b[1] * c[0]) * m[2]) * 2.0 / triple
+        w1 = ((c[1] * a[2] - c[2] * a[1]) * m[0] + (c[2] * a[0] - c[0] * a[2]) * m[1]
+              + (c[0] * a[1] - c[1] * a[0]) * m[2]) * 2.0 / triple
+        w2 = ((a[1] * b[2] - a[2] * b[1]) * m[0] + (a[2] * b[0] - a[0] * b[2]) * m[1]
+              + (a[0] * b[1] - a[1] * b[0]) * m[2]) * 2.0 / triple
+        # The mean vector points into the triangle, so M^-1 m >= 0: chapter 1's sign (an
+        # outward cage's convention) is the facing.
+        w0, w1, w2 = facing[j] * w0, facing[j] * w1, facing[j] * w2
+        S += w0 + w1 + w2
+        if facing[j] < 0:
+            entries[F[j, 0]] += w0
+            entries[F[j, 1]] += w1
+            entries[F[j, 2]] += w2
+    _hidden_exits(Et, Gt, cone_axis, cone_cs, facing, F, cell, X, stack, depth, region_start, region_end, pool, m, Gp)
+    negative = False
+    for v in range(nv):
+        row[v] = S * W_mvc[v] - entries[v] - X[v]
+        if row[v] < 0.0:
+            negative = True
+            row[v] = 0.0
+    if negative:
+        _restore_linear_precision(row, Xs)
+    total = 0.0
+    for v in range(nv):
+        total += row[v]
+    for v in range(nv):
+        row[v] /= total
+
+
+@njit(parallel=True, **_JIT)
+def _corrected_kernel(P, V, F, W_mvc, orientation, size, cell, workers, W):
+    """Fill W (n, m); each thread takes a contiguous share of the points P (n, 3)."""
+    n, nv, t = P.shape[0], V.shape[0], F.shape[0]
+    for k in prange(workers):
+        Et, Gt = np.empty((t, 3, 3)), np.empty((t, 3, 3))
+        cone_axis, cone_cs = np.empty((t, 3)), np.empty((t, 2))
+        facing = np.empty(t, dtype=np.int64)
+        entries, X, Xs = np.empty(nv), np.empty(nv), np.empty((nv, 3))
+        stack = np.empty((4 * MAX_DEPTH + 4, 3, 3))
+        depth = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
+        region_start = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
+        region_end = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
+        pool = np.empty((MAX_DEPTH + 2) * t, dtype=np.int64)
+        m, Gp = np.empty(3), np.empty((3, 3))
+        for p in range(k * n // workers, (k + 1) * n // workers):
+            _corrected_point(P[p], V, F, W_mvc[p], orientation, size, cell, Et, Gt, cone_axis, cone_cs, facing,
+                             entries, X, Xs,
+                             stack, depth, region_start, region_end, pool, m, Gp, W[p])
+
+
+def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTION_RESOLUTION, threads=None):
+    """The corrected method, compiled: same arguments, result (to 1e-12) and errors as
+    ``solutions.pmvc.corrected_positive_mean_value_coordinates``.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+    resolution : int
+        Finest pieces of the back triangles: about a cube-map pixel of this resolution.
+    threads : int, optional
+        Number of threads; the result does not depend on it.
+
+    Returns
+    -------
+    W : (n, m) float64
+        Non-negative; rows sum to one and ``W @ V`` reproduces ``P``.
+    """
+    from cagelab.fast.mvc import mean_value_coordinates_fast     # chapter 1, compiled
+    from cagelab.geometry.validate import cage_scale
+
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    _check_resolution(resolution)
+    require_inside(P, V, F, "Positive mean value coordinates")
+    W = np.empty((len(P), len(V)))
+    if len(P) == 0:
+        return W
+    orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
+    cell = 4.0 * np.pi / (6.0 * resolution**2)
+    with numba_threads(threads) as threads:
+        W_mvc = mean_value_coordinates_fast(P, V, F, threads=threads)
+        _corrected_kernel(P, V, F, W_mvc, orientation, cage_scale(V), cell, min(threads, len(P)), W)
+    return W
