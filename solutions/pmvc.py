@@ -347,6 +347,9 @@ MAX_DEPTH = 12
 #: keeps the back triangle itself and its neighbours, met at the same point, out).
 BEYOND = 1e-9
 
+#: Margin of the test that a front triangle cannot be seen through a piece (radians).
+SEPARATION_EPS = 1e-12
+
 
 def spherical_mean_vector(C):
     """The integral of the unit vector omega over the spherical triangle that the corners
@@ -384,12 +387,15 @@ def _solid_angle(C):
 
 def _separated(C, G):
     """True when the cones from the origin through the triangles C (3, 3) and G (3, 3) do
-    not overlap: all corners of one lie strictly outside an edge plane of the other."""
+    not overlap: all corners of one lie outside an edge plane of the other, by more than
+    SEPARATION_EPS (in angle). Touching cones (a shared edge) are not separated, so that
+    rounding cannot decide."""
     for X, Y in ((C, G), (G, C)):
         inner = np.sign(Y[0] @ np.cross(Y[1], Y[2]))
+        X = X / np.linalg.norm(X, axis=1, keepdims=True)
         for j in range(3):
             g = np.cross(Y[j], Y[(j + 1) % 3]) * inner            # points into Y's cone
-            if (X @ g < 0.0).all():
+            if (X @ (g / np.linalg.norm(g)) < -SEPARATION_EPS).all():
                 return True
     return False
 

@@ -41,15 +41,18 @@ in ``__pycache__``.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
 from cagelab.geometry.inside import require_inside
+from cagelab.fast.mvc import _distances_and_directions, _edge_quantities, cage_edges, mean_value_coordinates_fast
 from cagelab.fast.threads import numba_threads
-from cagelab.geometry.validate import CageError, as_cage, as_points, signed_volume
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
 
-__all__ = ["positive_mean_value_coordinates_fast", "cube_map_directions", "RESOLUTION", "HIT_EPS"]
+__all__ = ["positive_mean_value_coordinates_fast", "corrected_positive_mean_value_coordinates_fast",
+           "cube_map_directions", "RESOLUTION", "CORRECTION_RESOLUTION", "HIT_EPS"]
 
 #: The reference's default resolution and hit tolerance, repeated here (cagelab does not
 #: import solutions/); ``tests/tooling/test_fast_pmvc.py`` checks that they are the same.
@@ -389,21 +392,17 @@ def positive_mean_value_coordinates_fast(P, V, F, resolution=RESOLUTION, threads
 # ----------------------------------------------------------------------------------------
 # The corrected method (``solutions/pmvc.py``: corrected_positive_mean_value_coordinates):
 # chapter 1's compiled MVC minus the crossings after the first hit, the exits beyond the
-# back triangles sampled by the same adaptive subdivision as the reference.
+# back triangles sampled by the same adaptive subdivision as the reference, in the same
+# order. What the point sees of the cage's vertices and edges (unit vectors, angles, great
+# circles) is computed once per vertex and per edge with chapter 1's compiled helpers.
 
 #: The reference's constants of the corrected method (checked equal by the tests).
 CORRECTION_RESOLUTION = 48
 MAX_DEPTH = 12
 BEYOND = 1e-9
+SEPARATION_EPS = 1e-12
 IN_PLANE_EPS = 1e-15             # chapter 1's threshold of a triangle seen edge-on
-
-
-@njit(**_JIT)
-def _cross_into(a, b, out, k):
-    """out[k] = a x b for a, b (3,)."""
-    out[k, 0] = a[1] * b[2] - a[2] * b[1]
-    out[k, 1] = a[2] * b[0] - a[0] * b[2]
-    out[k, 2] = a[0] * b[1] - a[1] * b[0]
+STACK = 3 * MAX_DEPTH + 4        # pieces waiting, depth first: 3 per level and the last 4
 
 
 @njit(**_JIT)
@@ -458,76 +457,73 @@ def _solid_angle_of(C):
 
 
 @njit(**_JIT)
-def _inward_edge_normals(Y, G):
-    """G (3, 3): the normals of the planes through the origin and the edges j -> j + 1 of
-    the triangle Y (3, 3), pointing into its cone."""
+def _unit_edge_normals(C, G):
+    """G (3, 3): unit normals of the planes through the origin and the edges j -> j + 1
+    of the triangle C (3, 3), pointing into its cone."""
     for j in range(3):
-        _cross_into(Y[j], Y[(j + 1) % 3], G, j)
-    if _dot3(Y[2], G[0]) < 0.0:
-        for j in range(3):
-            for x in range(3):
-                G[j, x] = -G[j, x]
+        a, b = C[j], C[(j + 1) % 3]
+        G[j, 0], G[j, 1], G[j, 2] = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    flip = -1.0 if _dot3(C[2], G[0]) < 0.0 else 1.0
+    for j in range(3):
+        length = flip * math.sqrt(_dot3(G[j], G[j]))
+        for x in range(3):
+            G[j, x] /= length
 
 
 @njit(**_JIT)
-def _bounding_cone(Y, axis):
-    """A cone from the origin holding the triangle Y (3, 3): its unit axis into axis (3,)
-    (the sum of the unit corners) and (cos, sin) of its half-angle."""
-    axis[0] = axis[1] = axis[2] = 0.0
-    for k in range(3):
-        length = math.sqrt(_dot3(Y[k], Y[k]))
-        for x in range(3):
-            axis[x] += Y[k, x] / length
+def _cone(X, i0, i1, i2, axis):
+    """A cone holding the unit vectors X[i0], X[i1], X[i2]: its unit axis into axis (3,)
+    (their normalised sum), returns (cos, sin) of its half-angle, with a margin that only
+    widens it (the cones only skip the exact tests where these cannot succeed)."""
+    for x in range(3):
+        axis[x] = X[i0, x] + X[i1, x] + X[i2, x]
     length = math.sqrt(_dot3(axis, axis))
     for x in range(3):
         axis[x] /= length
-    c = 1.0
-    for k in range(3):
-        c = min(c, _dot3(axis, Y[k]) / math.sqrt(_dot3(Y[k], Y[k])))
-    c = max(c - 1e-12, -1.0)              # a margin against rounding: the cone may only grow
+    c = max(min(_dot3(axis, X[i0]), _dot3(axis, X[i1]), _dot3(axis, X[i2])) - 1e-9, -1.0)
     return c, math.sqrt(1.0 - c * c)
 
 
 @njit(**_JIT)
 def _cones_meet(a1, c1, s1, a2, c2, s2):
-    """Whether two cones (axis, cos, sin of the half-angle) may overlap: the angle between
-    the axes is at most the sum of the half-angles."""
-    if c1 + c2 <= 0.0:                    # the half-angles add up to pi or more
+    """Whether two cones (unit axis, cos and sin of the half-angle) may overlap."""
+    if c1 + c2 <= 0.0:                # half-angles adding up to pi or more
         return True
     return _dot3(a1, a2) >= c1 * c2 - s1 * s2
 
 
 @njit(**_JIT)
-def _outside_one_plane(X, G):
-    """True when the three points X (3, 3) lie strictly outside one of the planes G."""
+def _outside_one_plane(X, i0, i1, i2, G):
+    """True when the unit vectors X[i0], X[i1], X[i2] lie outside one of the unit planes
+    G (3, 3) by more than SEPARATION_EPS (the reference's _separated, one way)."""
     for j in range(3):
-        if _dot3(X[0], G[j]) < 0.0 and _dot3(X[1], G[j]) < 0.0 and _dot3(X[2], G[j]) < 0.0:
+        if _dot3(X[i0], G[j]) < -SEPARATION_EPS and _dot3(X[i1], G[j]) < -SEPARATION_EPS \
+                and _dot3(X[i2], G[j]) < -SEPARATION_EPS:
             return True
     return False
 
 
 @njit(**_JIT)
-def _exit_hit(C, n_b, h_b, Et, cands, count, m):
-    """The reference's _exit_sample: the ray along the mean vector of the piece C (3, 3),
-    the nearest of the candidate triangles Et[cands[:count]] (t, 3, 3) beyond the back
-    triangle's plane ``x . n_b = h_b``. Returns (triangle or -1, weight, b0, b1, b2) with
-    the corner weights already multiplied by chapter 1's factor 2 |m| / distance."""
+def _exit_hit(C, n_b, h_b, Wv, F, cands, m):
+    """The reference's _exit_sample: along the mean vector of the piece C (3, 3), the
+    nearest of the triangles F[cands] (corners Wv (m, 3) relative to the point) beyond the
+    back triangle's plane ``x . n_b = h_b``. Returns (triangle or -1, w0, w1, w2): the
+    corner weights times chapter 1's factor, 2 |m| / distance."""
     _mean_vector(C, m)
     weight = math.sqrt(_dot3(m, m))
     dx, dy, dz = m[0] / weight, m[1] / weight, m[2] / weight
     start = h_b / (dx * n_b[0] + dy * n_b[1] + dz * n_b[2]) * (1.0 + BEYOND)
     best, best_s, bu, bv = -1, np.inf, 0.0, 0.0
-    for c in range(count):
-        j = cands[c]
-        ax, ay, az = Et[j, 0, 0], Et[j, 0, 1], Et[j, 0, 2]
-        e1x, e1y, e1z = Et[j, 1, 0] - ax, Et[j, 1, 1] - ay, Et[j, 1, 2] - az
-        e2x, e2y, e2z = Et[j, 2, 0] - ax, Et[j, 2, 1] - ay, Et[j, 2, 2] - az
+    for j in cands:
+        a, b, c = F[j, 0], F[j, 1], F[j, 2]
+        ax, ay, az = Wv[a, 0], Wv[a, 1], Wv[a, 2]
+        e1x, e1y, e1z = Wv[b, 0] - ax, Wv[b, 1] - ay, Wv[b, 2] - az
+        e2x, e2y, e2z = Wv[c, 0] - ax, Wv[c, 1] - ay, Wv[c, 2] - az
         px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
         det = px * e1x + py * e1y + pz * e1z
         if det == 0.0:
             continue
-        # s0 = origin - a = -a; q = s0 x e1
-        qx, qy, qz = -ay * e1z + az * e1y, -az * e1x + ax * e1z, -ax * e1y + ay * e1x
+        qx, qy, qz = -ay * e1z + az * e1y, -az * e1x + ax * e1z, -ax * e1y + ay * e1x   # (-a) x e1
         u = (-px * ax - py * ay - pz * az) / det
         v = (qx * dx + qy * dy + qz * dz) / det
         s = (e2x * qx + e2y * qy + e2z * qz) / det
@@ -541,72 +537,74 @@ def _exit_hit(C, n_b, h_b, Et, cands, count, m):
 
 
 @njit(**_JIT)
-def _hidden_exits(Et, Gt, cone_axis, cone_cs, facing, F, cell, X, stack, depth, region_start, region_end,
-                  pool, m, Gp):
-    """The reference's hidden_exits into X (m,), for the triangles Et (t, 3, 3) relative to
-    the point, with their inward edge normals Gt (t, 3, 3), bounding cones (cone_axis
-    (t, 3), cone_cs (t, 2) cos and sin of the half-angle) and ``facing`` (t,). The cones
-    only skip the exact tests of :func:`_outside_one_plane` where they cannot succeed.
+def _exits_beyond(b, Wv, Uv, F, G, axis, cs, facing, cell, X, stack, depth, region_start, region_end,
+                  pool, m, Gp, Cn):
+    """The reference's hidden_exits for the back triangle b, added into X (m,).
 
-    Scratch: stack (s, 3, 3) of pieces (depth first, as the reference's list), depth (s,),
-    region_start, region_end (s,) where each piece's candidate list lies in ``pool`` (its
-    siblings share it; a piece writes its own filtered list just past it), m (3,),
-    Gp (3, 3)."""
-    t = Et.shape[0]
+    Wv, Uv (m, 3): the vertices relative to the point and their unit vectors; G (t, 3, 3)
+    the triangles' unit inward edge normals, axis (t, 3) and cs (t, 2) their bounding cones
+    (:func:`_cone`). Scratch: stack (STACK, 3, 3) of pieces (popped
+    from the end, as the reference's list), depth, region_start, region_end (STACK,) where
+    each piece's candidate list lies in ``pool`` (siblings share one; a piece writes its
+    own filtered list just past it), m (3,), Gp, Cn (3, 3)."""
+    t = F.shape[0]
+    i0, i1, i2 = F[b, 0], F[b, 1], F[b, 2]
     n_b = np.empty(3)
-    for b in range(t):
-        if facing[b] >= 0:
+    e1x, e1y, e1z = Wv[i1, 0] - Wv[i0, 0], Wv[i1, 1] - Wv[i0, 1], Wv[i1, 2] - Wv[i0, 2]
+    e2x, e2y, e2z = Wv[i2, 0] - Wv[i0, 0], Wv[i2, 1] - Wv[i0, 1], Wv[i2, 2] - Wv[i0, 2]
+    n_b[0], n_b[1], n_b[2] = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    h_b = _dot3(Wv[i0], n_b)
+    count = 0
+    for f in range(t):                # fronts with a corner beyond b's plane, near b
+        if facing[f] > 0 and _cones_meet(axis[b], cs[b, 0], cs[b, 1], axis[f], cs[f, 0], cs[f, 1]) \
+                and (_dot3(Wv[F[f, 0]], n_b) / h_b > 1.0 + BEYOND
+                              or _dot3(Wv[F[f, 1]], n_b) / h_b > 1.0 + BEYOND
+                              or _dot3(Wv[F[f, 2]], n_b) / h_b > 1.0 + BEYOND):
+            pool[count] = f
+            count += 1
+    for k in range(3):
+        for x in range(3):
+            stack[0, k, x] = Wv[F[b, k], x]
+    depth[0], region_start[0], region_end[0] = 0, 0, count
+    top = 1
+    while top > 0:
+        top -= 1
+        C = stack[top]                # a view: the children overwrite it once it is used
+        lo, hi, level = region_start[top], region_end[top], depth[top]
+        _unit_edge_normals(C, Gp)
+        for k in range(3):
+            length = math.sqrt(_dot3(C[k], C[k]))
+            for x in range(3):
+                Cn[k, x] = C[k, x] / length
+        cp, sp = _cone(Cn, 0, 1, 2, m)
+        k = 0
+        for c in range(lo, hi):       # the candidates that may be seen through the piece
+            f = pool[c]
+            if _cones_meet(m, cp, sp, axis[f], cs[f, 0], cs[f, 1]) and not (_outside_one_plane(Cn, 0, 1, 2, G[f])
+                    or _outside_one_plane(Uv, F[f, 0], F[f, 1], F[f, 2], Gp)):
+                pool[hi + k] = f
+                k += 1
+        if k > 1 and level < MAX_DEPTH and _solid_angle_of(C) > cell:
+            # The reference's _split order: (a, ab, ca), (ab, b, bc), (ca, bc, c),
+            # (bc, ca, ab); the first child is written last, over the parent.
+            for x in range(3):
+                a, b_, c_ = C[0, x], C[1, x], C[2, x]
+                ab, bc, ca = (a + b_) / 2, (b_ + c_) / 2, (c_ + a) / 2
+                stack[top + 1, 0, x], stack[top + 1, 1, x], stack[top + 1, 2, x] = ab, b_, bc
+                stack[top + 2, 0, x], stack[top + 2, 1, x], stack[top + 2, 2, x] = ca, bc, c_
+                stack[top + 3, 0, x], stack[top + 3, 1, x], stack[top + 3, 2, x] = bc, ca, ab
+                stack[top, 0, x], stack[top, 1, x], stack[top, 2, x] = a, ab, ca
+            for child in range(4):
+                depth[top + child] = level + 1
+                region_start[top + child], region_end[top + child] = hi, hi + k
+            top += 4
             continue
-        e1x, e1y, e1z = Et[b, 1, 0] - Et[b, 0, 0], Et[b, 1, 1] - Et[b, 0, 1], Et[b, 1, 2] - Et[b, 0, 2]
-        e2x, e2y, e2z = Et[b, 2, 0] - Et[b, 0, 0], Et[b, 2, 1] - Et[b, 0, 1], Et[b, 2, 2] - Et[b, 0, 2]
-        n_b[0], n_b[1], n_b[2] = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
-        h_b = _dot3(Et[b, 0], n_b)
-        count = 0
-        cb, sb = cone_cs[b, 0], cone_cs[b, 1]
-        for f in range(t):            # fronts with a corner beyond b's plane, near b
-            if facing[f] > 0 and _cones_meet(cone_axis[b], cb, sb, cone_axis[f], cone_cs[f, 0], cone_cs[f, 1]) \
-                    and (_dot3(Et[f, 0], n_b) / h_b > 1.0 + BEYOND
-                                  or _dot3(Et[f, 1], n_b) / h_b > 1.0 + BEYOND
-                                  or _dot3(Et[f, 2], n_b) / h_b > 1.0 + BEYOND):
-                pool[count] = f
-                count += 1
-        stack[0] = Et[b]
-        depth[0], region_start[0], region_end[0] = 0, 0, count
-        top = 1
-        while top > 0:
-            top -= 1
-            C = stack[top]            # (a view: the children overwrite it only once it is used)
-            lo, hi, level = region_start[top], region_end[top], depth[top]
-            _inward_edge_normals(C, Gp)
-            cp, sp = _bounding_cone(C, m)
-            k = 0
-            for c in range(lo, hi):   # the candidates whose cone meets the piece's
-                f = pool[c]
-                if _cones_meet(m, cp, sp, cone_axis[f], cone_cs[f, 0], cone_cs[f, 1]) \
-                        and not (_outside_one_plane(C, Gt[f]) or _outside_one_plane(Et[f], Gp)):
-                    pool[hi + k] = f
-                    k += 1
-            if k > 1 and level < MAX_DEPTH and _solid_angle_of(C) > cell:
-                # The reference's _split order: (a, ab, ca), (ab, b, bc), (ca, bc, c), (bc, ca, ab);
-                # the first child is written last, over the parent.
-                for x in range(3):
-                    a, b_, c_ = C[0, x], C[1, x], C[2, x]
-                    ab, bc, ca = (a + b_) / 2, (b_ + c_) / 2, (c_ + a) / 2
-                    stack[top + 1, 0, x], stack[top + 1, 1, x], stack[top + 1, 2, x] = ab, b_, bc
-                    stack[top + 2, 0, x], stack[top + 2, 1, x], stack[top + 2, 2, x] = ca, bc, c_
-                    stack[top + 3, 0, x], stack[top + 3, 1, x], stack[top + 3, 2, x] = bc, ca, ab
-                    stack[top, 0, x], stack[top, 1, x], stack[top, 2, x] = a, ab, ca
-                for child in range(4):
-                    depth[top + child] = level + 1
-                    region_start[top + child], region_end[top + child] = hi, hi + k
-                top += 4
-                continue
-            if k > 0:
-                j, w0, w1, w2 = _exit_hit(C, n_b, h_b, Et, pool[hi:hi + k], k, m)
-                if j >= 0:
-                    X[F[j, 0]] += w0
-                    X[F[j, 1]] += w1
-                    X[F[j, 2]] += w2
+        if k > 0:
+            j, w0, w1, w2 = _exit_hit(C, n_b, h_b, Wv, F, pool[hi:hi + k], m)
+            if j >= 0:
+                X[F[j, 0]] += w0
+                X[F[j, 1]] += w1
+                X[F[j, 2]] += w2
 
 
 @njit(**_JIT)
@@ -650,58 +648,75 @@ def _restore_linear_precision(row, Xs):
 
 
 @njit(**_JIT)
-def _corrected_point(o, V, F, W_mvc, orientation, size, cell, Et, Gt, cone_axis, cone_cs, facing, entries,
-                     X, Xs, stack, depth, region_start, region_end, pool, m, Gp, row):
+def _corrected_point(o, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, size, cell, s, row):
     """One point's corrected PMVC into row (m,), from its chapter 1 coordinates W_mvc (m,).
 
-    The closed-form weights of the back triangles and the total S of all triangles' weights
-    come from the mean-vector form ``w = 2 M^-1 m`` (M the corners minus the point), so
-    that ``S W_mvc`` are chapter 1's unnormalised weights."""
+    The back triangles' closed-form weights and the total S of all triangles' weights come
+    from the mean-vector form ``w = 2 M^-1 m`` (M the corners minus the point, m from the
+    edges' angles and great circles), so that ``S W_mvc`` are chapter 1's unnormalised
+    weights. ``s``: the thread's scratch (see :func:`_scratch`)."""
     t, nv = F.shape[0], V.shape[0]
-    for v in range(nv):
-        entries[v] = 0.0
-        X[v] = 0.0
-        for x in range(3):
-            Xs[v, x] = (V[v, x] - o[x]) / size
-    S = 0.0
+    Wv, Uv = s.Wv, s.Uv
+    _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
+    _edge_quantities(Uv, edges, s.theta, s.sin_t, s.normal)
+    backs = 0
     for j in range(t):
-        for k in range(3):
+        det = tri_sign[j, 0] * _dot3(Uv[F[j, 0]], s.normal[tri_edges[j, 0]])   # det[u0, u1, u2]
+        s.facing[j] = 1 if orientation * det > IN_PLANE_EPS else (-1 if orientation * det < -IN_PLANE_EPS else 0)
+        backs += s.facing[j] < 0
+    if backs == 0:                    # nothing hidden: MVC
+        for v in range(nv):
+            row[v] = W_mvc[v]
+        return
+    for v in range(nv):
+        s.entries[v] = 0.0
+        s.X[v] = 0.0
+        for x in range(3):
+            s.Xs[v, x] = Wv[v, x] / size
+    S = 0.0
+    m = s.m
+    for j in range(t):
+        if s.facing[j] == 0:
+            continue
+        sign = 1.0 if orientation * s.facing[j] > 0 else -1.0          # sign of det[u0, u1, u2]
+        m[0] = m[1] = m[2] = 0.0
+        for i in range(3):            # edge opposite corner i: u_{i+1} x u_{i-1} = tri_sign normal
+            e = tri_edges[j, i]
+            scale = 0.5 * sign * tri_sign[j, i] * s.theta[e] / s.sin_t[e]
             for x in range(3):
-                Et[j, k, x] = V[F[j, k], x] - o[x]
-        a, b, c = Et[j, 0], Et[j, 1], Et[j, 2]
+                m[x] += scale * s.normal[e, x]
+                # unit inward normals of the edge planes, in the order (0 1), (1 2), (2 0)
+                s.G[j, (i + 2) % 3, x] = sign * tri_sign[j, i] * s.normal[e, x] / s.sin_t[e]
+        s.cs[j, 0], s.cs[j, 1] = _cone(Uv, F[j, 0], F[j, 1], F[j, 2], s.axis[j])
+        a, b, c = Wv[F[j, 0]], Wv[F[j, 1]], Wv[F[j, 2]]
         triple = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
             + a[2] * (b[0] * c[1] - b[1] * c[0])
-        det_u = orientation * triple / (math.sqrt(_dot3(a, a)) * math.sqrt(_dot3(b, b)) * math.sqrt(_dot3(c, c)))
-        facing[j] = 1 if det_u > IN_PLANE_EPS else (-1 if det_u < -IN_PLANE_EPS else 0)
-        _inward_edge_normals(Et[j], Gt[j])
-        cone_cs[j, 0], cone_cs[j, 1] = _bounding_cone(Et[j], cone_axis[j])
-        if facing[j] == 0:
-            continue
-        _mean_vector(Et[j], m)
-        # M^-1 m by the cofactors: rows b x c, c x a, a x b over det M = triple
+        # M^-1 m by the cofactors (rows b x c, c x a, a x b over det M); M^-1 m >= 0, the
+        # mean vector pointing into the triangle: chapter 1's sign is the facing.
+        scale = 2.0 * s.facing[j] / triple
         w0 = ((b[1] * c[2] - b[2] * c[1]) * m[0] + (b[2] * c[0] - b[0] * c[2]) * m[1]
-              + (b[0] * c[1] - b[1] * c[0]) * m[2]) * 2.0 / triple
+              + (b[0] * c[1] - b[1] * c[0]) * m[2]) * scale
         w1 = ((c[1] * a[2] - c[2] * a[1]) * m[0] + (c[2] * a[0] - c[0] * a[2]) * m[1]
-              + (c[0] * a[1] - c[1] * a[0]) * m[2]) * 2.0 / triple
+              + (c[0] * a[1] - c[1] * a[0]) * m[2]) * scale
         w2 = ((a[1] * b[2] - a[2] * b[1]) * m[0] + (a[2] * b[0] - a[0] * b[2]) * m[1]
-              + (a[0] * b[1] - a[1] * b[0]) * m[2]) * 2.0 / triple
-        # The mean vector points into the triangle, so M^-1 m >= 0: chapter 1's sign (an
-        # outward cage's convention) is the facing.
-        w0, w1, w2 = facing[j] * w0, facing[j] * w1, facing[j] * w2
+              + (a[0] * b[1] - a[1] * b[0]) * m[2]) * scale
         S += w0 + w1 + w2
-        if facing[j] < 0:
-            entries[F[j, 0]] += w0
-            entries[F[j, 1]] += w1
-            entries[F[j, 2]] += w2
-    _hidden_exits(Et, Gt, cone_axis, cone_cs, facing, F, cell, X, stack, depth, region_start, region_end, pool, m, Gp)
+        if s.facing[j] < 0:
+            s.entries[F[j, 0]] += w0
+            s.entries[F[j, 1]] += w1
+            s.entries[F[j, 2]] += w2
+    for b in range(t):
+        if s.facing[b] < 0:
+            _exits_beyond(b, Wv, Uv, F, s.G, s.axis, s.cs, s.facing, cell, s.X, s.stack, s.depth, s.region_start,
+                          s.region_end, s.pool, m, s.Gp, s.Cn)
     negative = False
     for v in range(nv):
-        row[v] = S * W_mvc[v] - entries[v] - X[v]
+        row[v] = S * W_mvc[v] - s.entries[v] - s.X[v]
         if row[v] < 0.0:
             negative = True
             row[v] = 0.0
     if negative:
-        _restore_linear_precision(row, Xs)
+        _restore_linear_precision(row, s.Xs)
     total = 0.0
     for v in range(nv):
         total += row[v]
@@ -709,25 +724,35 @@ def _corrected_point(o, V, F, W_mvc, orientation, size, cell, Et, Gt, cone_axis,
         row[v] /= total
 
 
+#: A thread's scratch arrays for :func:`_corrected_point` (numba passes a namedtuple of
+#: arrays as one argument).
+_Scratch = namedtuple("_Scratch", "Wv Uv dv theta sin_t normal facing G axis cs entries X Xs stack depth "
+                                  "region_start region_end pool m Gp Cn")
+
+
+@njit(**_JIT)
+def _scratch(nv, t, e):
+    """Scratch for one thread: per vertex Wv, Uv (m, 3), dv, entries, X (m,), Xs (m, 3);
+    per edge theta, sin_t (e,), normal (e, 3); per triangle facing (t,), G (t, 3, 3), axis
+    (t, 3), cs (t, 2); the
+    stack of pieces and the candidate pool."""
+    return _Scratch(np.empty((nv, 3)), np.empty((nv, 3)), np.empty(nv), np.empty(e), np.empty(e),
+                    np.empty((e, 3)), np.empty(t, dtype=np.int64), np.empty((t, 3, 3)), np.empty((t, 3)),
+                    np.empty((t, 2)), np.empty(nv),
+                    np.empty(nv), np.empty((nv, 3)), np.empty((STACK, 3, 3)), np.empty(STACK, dtype=np.int64),
+                    np.empty(STACK, dtype=np.int64), np.empty(STACK, dtype=np.int64),
+                    np.empty((MAX_DEPTH + 2) * t, dtype=np.int64), np.empty(3), np.empty((3, 3)),
+                    np.empty((3, 3)))
+
+
 @njit(parallel=True, **_JIT)
-def _corrected_kernel(P, V, F, W_mvc, orientation, size, cell, workers, W):
+def _corrected_kernel(P, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, size, cell, workers, W):
     """Fill W (n, m); each thread takes a contiguous share of the points P (n, 3)."""
     n, nv, t = P.shape[0], V.shape[0], F.shape[0]
     for k in prange(workers):
-        Et, Gt = np.empty((t, 3, 3)), np.empty((t, 3, 3))
-        cone_axis, cone_cs = np.empty((t, 3)), np.empty((t, 2))
-        facing = np.empty(t, dtype=np.int64)
-        entries, X, Xs = np.empty(nv), np.empty(nv), np.empty((nv, 3))
-        stack = np.empty((4 * MAX_DEPTH + 4, 3, 3))
-        depth = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
-        region_start = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
-        region_end = np.empty(4 * MAX_DEPTH + 4, dtype=np.int64)
-        pool = np.empty((MAX_DEPTH + 2) * t, dtype=np.int64)
-        m, Gp = np.empty(3), np.empty((3, 3))
+        s = _scratch(nv, t, edges.shape[0])
         for p in range(k * n // workers, (k + 1) * n // workers):
-            _corrected_point(P[p], V, F, W_mvc[p], orientation, size, cell, Et, Gt, cone_axis, cone_cs, facing,
-                             entries, X, Xs,
-                             stack, depth, region_start, region_end, pool, m, Gp, W[p])
+            _corrected_point(P[p], V, F, edges, tri_edges, tri_sign, W_mvc[p], orientation, size, cell, s, W[p])
 
 
 def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTION_RESOLUTION, threads=None):
@@ -751,10 +776,14 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
     -------
     W : (n, m) float64
         Non-negative; rows sum to one and ``W @ V`` reproduces ``P``.
-    """
-    from cagelab.fast.mvc import mean_value_coordinates_fast     # chapter 1, compiled
-    from cagelab.geometry.validate import cage_scale
 
+    Raises
+    ------
+    CageError
+        As ``positive_mean_value_coordinates_fast``.
+    ValueError
+        For a number of threads out of range.
+    """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
     _check_resolution(resolution)
@@ -764,7 +793,9 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
         return W
     orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
     cell = 4.0 * np.pi / (6.0 * resolution**2)
+    edges, tri_edges, tri_sign = cage_edges(F)
     with numba_threads(threads) as threads:
         W_mvc = mean_value_coordinates_fast(P, V, F, threads=threads)
-        _corrected_kernel(P, V, F, W_mvc, orientation, cage_scale(V), cell, min(threads, len(P)), W)
+        _corrected_kernel(P, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, cage_scale(V), cell,
+                          min(threads, len(P)), W)
     return W
