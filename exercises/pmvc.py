@@ -37,7 +37,10 @@ from __future__ import annotations
 import numpy as np
 
 from cagelab.geometry.inside import require_inside
-from cagelab.geometry.validate import CageError, as_cage, as_points
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
+
+# Chapter 1's closed form, from the same implementation directory (yours, in exercises/).
+from mvc import IN_PLANE_EPS, spherical_determinant, triangle_angles, triangle_weights
 
 #: Default cube-map resolution: 32 x 32 pixels per face, 6144 rays per point.
 RESOLUTION = 32
@@ -207,7 +210,7 @@ def accumulate(tri, C, F, m):
     raise NotImplementedError("Exercise 3.4 (accumulate): adding the samples up per cage vertex")
 
 
-# Exercise 3.5 (8 points): the coordinates of many points
+# Exercise 3.5 (6 points): the coordinates of many points
 def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
     """Positive mean value coordinates of points inside a closed triangle cage.
 
@@ -257,3 +260,230 @@ def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
     require_inside(P, V, F, "Positive mean value coordinates")
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 3.5 (positive_mean_value_coordinates): the coordinates of many points")
+
+
+# ----------------------------------------------------------------------------------------
+# Exact where nothing is hidden: chapter 1's closed form minus a sampled correction.
+#
+# Along a ray from a point inside a closed cage the crossings alternate: leave (the first
+# hit), enter, leave, ... MVC add them all with their signs (+ leaving through a triangle
+# seen from its inner side, - entering through one seen from its outer, "back", side);
+# PMVC keep the first. So PMVC = MVC - correction, the correction being the crossings after
+# the first. Each of them is either an entry through a back triangle b (the whole of b's
+# closed-form weight: every ray through b enters there) or the exit that follows such an
+# entry: the nearest front triangle beyond b along the ray. Only those exits are sampled,
+# and only over the back triangles' directions.
+
+#: Default of the corrected method: the directions of the back triangles are cut into
+#: spherical triangles no larger than a pixel of a cube map at this resolution, but only
+#: where the exit beyond them may change (more than one candidate triangle).
+CORRECTION_RESOLUTION = 48
+
+#: Deepest subdivision of a back triangle (4**MAX_DEPTH pieces at most).
+MAX_DEPTH = 12
+
+#: An exit must lie beyond the back triangle's plane by this fraction of the distance (it
+#: keeps the back triangle itself and its neighbours, met at the same point, out).
+BEYOND = 1e-9
+
+#: Margin of the test that a front triangle cannot be seen through a piece (radians).
+SEPARATION_EPS = 1e-12
+
+
+def spherical_mean_vector(C):
+    """The integral of the unit vector omega over the spherical triangle that the corners
+    C subtend at the origin: ``m = sign(det) / 2 sum_j theta_j n_j``, with ``theta_j`` the
+    angle between corners j and j + 1 and ``n_j`` the unit normal of their great circle.
+
+    Parameters
+    ----------
+    C : (..., 3, 3) float64
+        Corners relative to the origin (axis -2: corner), any lengths.
+
+    Returns
+    -------
+    m : (..., 3) float64
+        Points into the spherical triangle; ``|m|`` is a little less than its solid angle.
+    """
+    U = C / np.sqrt(np.einsum("...kx,...kx->...k", C, C))[..., None]
+    a, b = U, np.roll(U, -1, axis=-2)                                   # edges j -> j + 1
+    theta = 2.0 * np.arctan2(np.sqrt(np.einsum("...kx,...kx->...k", a - b, a - b)),
+                             np.sqrt(np.einsum("...kx,...kx->...k", a + b, a + b)))
+    n = np.cross(a, b)
+    n /= np.sqrt(np.einsum("...kx,...kx->...k", n, n))[..., None]
+    det = np.einsum("...x,...x->...", U[..., 0, :], np.cross(U[..., 1, :], U[..., 2, :]))
+    return 0.5 * np.sign(det)[..., None] * np.einsum("...k,...kx->...x", theta, n)
+
+
+def _solid_angle(C):
+    """Unsigned solid angle (van Oosterom and Strackee) of the triangle C (3, 3) seen from
+    the origin."""
+    a, b, c = C
+    la, lb, lc = np.linalg.norm(C, axis=1)
+    det = a @ np.cross(b, c)
+    return abs(2.0 * np.arctan2(det, la * lb * lc + (a @ b) * lc + (b @ c) * la + (c @ a) * lb))
+
+
+def _separated(C, G):
+    """True when the cones from the origin through the triangles C (3, 3) and G (3, 3) do
+    not overlap: all corners of one lie outside an edge plane of the other, by more than
+    SEPARATION_EPS (in angle). Touching cones (a shared edge) are not separated, so that
+    rounding cannot decide."""
+    for X, Y in ((C, G), (G, C)):
+        inner = np.sign(Y[0] @ np.cross(Y[1], Y[2]))
+        X = X / np.linalg.norm(X, axis=1, keepdims=True)
+        for j in range(3):
+            g = np.cross(Y[j], Y[(j + 1) % 3]) * inner            # points into Y's cone
+            if (X @ (g / np.linalg.norm(g)) < -SEPARATION_EPS).all():
+                return True
+    return False
+
+
+def _split(C):
+    """The four halves-of-edges children of the triangle C (3, 3): (4, 3, 3)."""
+    a, b, c = C
+    ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+    return np.array([[a, ab, ca], [ab, b, bc], [ca, bc, c], [bc, ca, ab]])
+
+
+def _exit_sample(C, n_b, h_b, E_front):
+    """One sample of the exit beyond a back triangle, through the piece C (3, 3) of it.
+
+    The ray goes along the piece's mean vector m, the sample weighs |m|: for a piece whose
+    rays all leave through one front triangle f this is exact, since then
+    ``sum_i (integral of Gamma_i / rho) (v_i - eta) = integral of omega = m`` has the
+    solution ``|m| Gamma(x) / rho`` (x the hit). n_b (3,), h_b: the back triangle's plane
+    ``x . n_b = h_b``. E_front (c, 3, 3): the candidate front triangles (corners minus the
+    point). Returns (index into E_front or -1, the three corner weights (3,))."""
+    m = spherical_mean_vector(C)
+    weight = np.linalg.norm(m)
+    d = m / weight
+    start = h_b / (d @ n_b) * (1.0 + BEYOND)                 # past the back triangle
+    a, e1, e2 = E_front[:, 0], E_front[:, 1] - E_front[:, 0], E_front[:, 2] - E_front[:, 0]
+    p = np.cross(d, e2)                                       # Moller-Trumbore, as first_hit
+    det = np.einsum("cx,cx->c", p, e1)
+    q = np.cross(-a, e1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.einsum("cx,cx->c", p, -a) / det
+        v = (q @ d) / det
+        s = np.einsum("cx,cx->c", e2, q) / det
+        through = (u >= -HIT_EPS) & (v >= -HIT_EPS) & (u + v <= 1.0 + HIT_EPS) & (s > start)
+    if not through.any():
+        return -1, np.zeros(3)
+    s = np.where(through, s, np.inf)
+    k = int(s.argmin())
+    b = np.clip([1.0 - u[k] - v[k], u[k], v[k]], 0.0, None)
+    return k, 2.0 * weight / s[k] * b / b.sum()       # 2: chapter 1's weights are twice the integral
+
+
+# Exercise 3.6 (2 points): the exits hidden behind the back triangles
+def hidden_exits(eta, V, F, facing, resolution=CORRECTION_RESOLUTION):
+    """The weight of every exit that follows a re-entry, per cage vertex, in chapter 1's
+    scale (twice the integral of ``Gamma_i / rho`` over the directions).
+
+    For each back triangle b (``facing == -1``), every direction through it enters the cage
+    at b and leaves again at the nearest front triangle beyond b. Cut b into pieces, four
+    at a time (halving its edges), while more than one front triangle beyond b may be seen
+    through the piece and the piece is larger than a pixel of a cube map of ``resolution``
+    (solid angle ``4 pi / (6 resolution^2)``); then take one sample per piece
+    (:func:`_exit_sample`). Where a single front triangle lies behind a piece the sample is
+    exact, so the samples gather along the edges and the hidden parts of the cage.
+
+    Parameters
+    ----------
+    eta : (3,) float64
+        The point, inside the cage.
+    V : (m, 3) float64
+        Cage vertices.
+    F : (t, 3) int64
+        Cage triangles.
+    facing : (t,) int
+        +1 for the triangles whose inner side faces ``eta`` (front), -1 for those seen from
+        their outer side (back), 0 for those whose plane holds ``eta``.
+    resolution : int
+        The smallest pieces are about a cube-map pixel of this resolution.
+
+    Returns
+    -------
+    X : (m,) float64
+        Non-negative; ``sum_i X_i (v_i - eta)`` is the sum of the back triangles' mean
+        vectors (each piece's sample carries its mean vector exactly).
+    """
+    _check_resolution(resolution)
+    # YOUR CODE HERE
+    raise NotImplementedError("Exercise 3.6 (hidden_exits): the exits hidden behind the back triangles")
+
+
+def _restore_linear_precision(w, X):
+    """Scale the non-negative weights w (m,) by ``exp(lambda . X_i)`` so that
+    ``sum_i w_i X_i = 0`` again (X (m, 3): the vertices minus the point, over the cage's
+    size); Newton's method on the convex function ``sum_i w_i exp(lambda . X_i)``. Zeros stay
+    zero and nothing turns negative. Returns (m,)."""
+    lam = np.zeros(3)
+    for _ in range(30):
+        e = w * np.exp(X @ lam)
+        g = e @ X
+        if np.abs(g).max() <= 1e-15 * e.sum():
+            break
+        lam -= np.linalg.solve((X.T * e) @ X, g)
+    return w * np.exp(X @ lam)
+
+
+def corrected_positive_mean_value_coordinates(P, V, F, resolution=CORRECTION_RESOLUTION):
+    """Positive mean value coordinates as chapter 1's closed form minus a correction.
+
+    Per point: the closed-form weights of every triangle (chapter 1); the correction is the
+    crossings after the first hit, that is the back triangles' own (negative) weights plus
+    the exits beyond them (:func:`hidden_exits`, the only sampled part). Where the sampling
+    leaves a hidden vertex a little below zero it is set to zero, and the weights are then
+    tilted back to reproduce linear functions exactly (:func:`_restore_linear_precision`);
+    last, they are normalised. From inside a convex cage there is no back triangle: the
+    result is MVC, to rounding.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+    resolution : int
+        Finest pieces of the back triangles: about a cube-map pixel of this resolution
+        (default 48; on the ant's cage the worst error against a converged reference is
+        measured by ``benchmarks/bench_pmvc.py``).
+
+    Returns
+    -------
+    W : (n, m) float64
+        Non-negative, rows summing to one, ``W @ V = P`` to rounding.
+
+    Raises
+    ------
+    CageError
+        As :func:`positive_mean_value_coordinates`.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    _check_resolution(resolution)
+    require_inside(P, V, F, "Positive mean value coordinates")
+    orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
+    size = cage_scale(V)
+    W = np.empty((len(P), len(V)))
+    for p, eta in enumerate(P):
+        E = V[F] - eta                                            # (t, 3, 3)
+        d = np.sqrt(np.einsum("tkx,tkx->tk", E, E))
+        U = E / d[..., None]
+        # chapter 1's signed weights, in an outward cage's convention (front triangles > 0)
+        w = orientation * triangle_weights(d, U, triangle_angles(U))     # (t, 3)
+        det = orientation * spherical_determinant(U)
+        facing = np.where(det > IN_PLANE_EPS, 1, np.where(det < -IN_PLANE_EPS, -1, 0))
+        closed_form = np.bincount(F.ravel(), weights=w.ravel(), minlength=len(V))
+        back = facing < 0
+        entries = np.bincount(F[back].ravel(), weights=w[back].ravel(), minlength=len(V))
+        correction = entries + hidden_exits(eta, V, F, facing, resolution)
+        row = closed_form - correction
+        if (row < 0.0).any():
+            row = _restore_linear_precision(np.maximum(row, 0.0), (V - eta) / size)
+        W[p] = row / row.sum()
+    return W

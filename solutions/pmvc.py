@@ -264,7 +264,7 @@ def accumulate(tri, C, F, m):
     ### END SOLUTION
 
 
-# Exercise 3.5 (8 points): the coordinates of many points
+# Exercise 3.5 (6 points): the coordinates of many points
 def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
     """Positive mean value coordinates of points inside a closed triangle cage.
 
@@ -428,10 +428,10 @@ def _exit_sample(C, n_b, h_b, E_front):
         u = np.einsum("cx,cx->c", p, -a) / det
         v = (q @ d) / det
         s = np.einsum("cx,cx->c", e2, q) / det
-        hit = (u >= -HIT_EPS) & (v >= -HIT_EPS) & (u + v <= 1.0 + HIT_EPS) & (s > start)
-    if not hit.any():
+        through = (u >= -HIT_EPS) & (v >= -HIT_EPS) & (u + v <= 1.0 + HIT_EPS) & (s > start)
+    if not through.any():
         return -1, np.zeros(3)
-    s = np.where(hit, s, np.inf)
+    s = np.where(through, s, np.inf)
     k = int(s.argmin())
     b = np.clip([1.0 - u[k] - v[k], u[k], v[k]], 0.0, None)
     return k, 2.0 * weight / s[k] * b / b.sum()       # 2: chapter 1's weights are twice the integral

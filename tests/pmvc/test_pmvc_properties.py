@@ -46,7 +46,7 @@ def each_cage(names, test):
             raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
-@ex("3.5", points=1)
+@ex("3.5", points=0.5)
 def test_partition_of_unity(impl):
     """sum_i lambda_i(p) = 1 inside every cage (1e-13), at resolutions 3 and 8."""
     def test(name, V, F):
@@ -57,7 +57,7 @@ def test_partition_of_unity(impl):
     each_cage(CONVEX + NONCONVEX, test)
 
 
-@ex("3.5", points=1)
+@ex("3.5", points=0.5)
 def test_linear_reproduction(impl):
     """sum_i lambda_i(p) v_i = p inside every cage, to rounding (1e-12 of the size) at
     resolutions 3 and 8: the rays come in opposite pairs, and each contributes
@@ -88,7 +88,7 @@ def test_non_negative_where_mvc_are_negative(impl):
     each_cage(NONCONVEX, test)
 
 
-@ex("3.5", points=1)
+@ex("3.5", points=0.5)
 def test_interpolation_near_the_cage(impl):
     """Approaching a face from inside, the coordinates tend to its barycentric coordinates:
     at distances 1e-4, 1e-6 and 1e-9 of the size the error is below 20 times the distance
@@ -122,7 +122,7 @@ def test_equals_mvc_on_convex_cages(impl):
                                                     "1 / distance factor (exercise 3.3)")
 
 
-@ex("3.5", points=1)
+@ex("3.5", points=0.5)
 def test_converges_with_resolution(impl):
     """On the non-convex L and ant's cage the error against a fine computation (resolution
     128, the course's compiled version) falls as the resolution grows: r = 16 is at least

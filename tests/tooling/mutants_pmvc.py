@@ -1,7 +1,9 @@
 """Chapter 3's wrong implementations (see ``mutants.py`` for the format): the mistakes the
 issue names (every hit along a ray counted, the 1 / distance factor dropped, weights not
 normalised, a sampler that is not uniform over the sphere) and a few more that are easy to
-make in a ray caster."""
+make in a ray caster; for the corrected method (exercise 3.6), the first hit subtracted
+too, samples spread over the whole sphere instead of the back triangles' directions, a sign
+error on the back triangles, the pieces' solid angle as their weight, no subdivision."""
 
 ALL_HITS_COUNTED = '''    D, A = cube_map_directions(resolution)
     W = np.zeros((len(P), len(V)))
@@ -11,6 +13,20 @@ ALL_HITS_COUNTED = '''    D, A = cube_map_directions(resolution)
             W[p] += accumulate(np.where(tri >= 0, j, -1), sample_weights(dist, B, A), F, len(V))
         W[p] /= W[p].sum()
     return W
+'''
+
+UNIFORM_EXITS = '''    # samples over the whole sphere (the cube map), kept where they cross a back triangle
+    D, A = cube_map_directions(resolution)
+    fronts = np.flatnonzero(facing > 0)
+    X = np.zeros(len(V))
+    for b in np.flatnonzero(facing < 0):
+        tri, dist, _ = first_hit(eta, D, V, F[[b]])
+        for k in np.flatnonzero(tri >= 0):
+            start = dist[k] * (1.0 + BEYOND)
+            t2, d2, B = first_hit(eta + start * D[k], D[k:k + 1], V, F[fronts])
+            if t2[0] >= 0:
+                X[F[fronts[t2[0]]]] += 2.0 * A[k] / (start + d2[0]) * B[0]
+    return X
 '''
 
 MUTANTS = [
@@ -45,4 +61,19 @@ MUTANTS = [
     ("rays without a hit added to the last triangle (F[-1])", "pmvc", [
         ("    seen = tri >= 0 ", "    seen = tri >= -1 "),
     ], ["test_accumulate_ignores_rays_without_hit"]),
+    ("corrected: the correction also subtracts the first hit", "pmvc", [
+        ("    start = h_b / (d @ n_b) * (1.0 + BEYOND)", "    start = 0.0"),
+    ], ["test_close_to_a_converged_reference"]),
+    ("corrected: exit samples drawn over the whole sphere, not where needed", "pmvc", [
+        ("REPLACE_BODY:hidden_exits", UNIFORM_EXITS),
+    ], ["test_hidden_exits_carry_the_mean_vectors"]),
+    ("corrected: sign error on the back triangles", "pmvc", [
+        ("        correction = entries + hidden_exits(", "        correction = -entries + hidden_exits("),
+    ], ["test_close_to_a_converged_reference"]),
+    ("corrected: a piece's sample weighted by its solid angle instead of |m|", "pmvc", [
+        ("    weight = np.linalg.norm(m)\n", "    weight = _solid_angle(C)\n"),
+    ], ["test_hidden_exits_carry_the_mean_vectors"]),
+    ("corrected: back triangles never subdivided (one sample each)", "pmvc", [
+        ("            if len(candidates) > 1 and depth < MAX_DEPTH", "            if False and depth < MAX_DEPTH"),
+    ], ["test_close_to_a_converged_reference"]),
 ]

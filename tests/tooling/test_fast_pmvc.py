@@ -4,10 +4,14 @@ Same rays (bit for bit), same hit test and tolerance, same order of the sums: th
 agree to 1e-12 (max abs difference of the weights) on every course cage, at resolutions
 from 1 to 16, at random interior points, at points from 1e-3 to 1e-12 of the size from
 the faces, where rays run exactly through edges (the box's centre, the L's cube centres),
-and on hypothesis-generated star-shaped cages. The fast path also skips the triangles a
+and on hypothesis-generated star-shaped cages; so does the corrected method
+(``corrected_positive_mean_value_coordinates_fast``, chapter 1's closed form minus the
+crossings after the first hit). The cube-map fast path also skips the triangles a
 point sees from their back and tests only the pixels inside each triangle's projection:
 these tests are what show that neither loses a hit.
 """
+
+import sys
 
 import numpy as np
 import pytest
@@ -16,12 +20,14 @@ from hypothesis import strategies as st
 
 from cagelab import CageError, box_cage, icosphere_cage
 from cagelab.fast import pmvc as fast_pmvc
-from cagelab.fast.pmvc import positive_mean_value_coordinates_fast
+from cagelab.fast.mvc import mean_value_coordinates_fast
+from cagelab.fast.pmvc import corrected_positive_mean_value_coordinates_fast, positive_mean_value_coordinates_fast
 
 from ..conftest import (
     BAD_CAGES,
     BAD_POINTS,
     CAGES,
+    ROOT,
     face_normals,
     inside_points,
     load_reference,
@@ -32,7 +38,10 @@ TOL = 1e-12
 
 @pytest.fixture(scope="module")
 def ref():
-    """solutions/pmvc.py, loaded from its file."""
+    """solutions/pmvc.py, loaded from its file (it imports its chapter 1, solutions/mvc.py,
+    by name)."""
+    if str(ROOT / "solutions") not in sys.path:
+        sys.path.insert(0, str(ROOT / "solutions"))
     return load_reference("pmvc")
 
 
@@ -132,3 +141,53 @@ def test_bad_arguments_are_named():
         positive_mean_value_coordinates_fast([[0.0, 0, 0]], V, F, resolution=0)
     with pytest.raises(ValueError, match="threads must be between"):
         positive_mean_value_coordinates_fast([[0.0, 0, 0]], V, F, threads=0)
+
+
+# ------------------------------------------------------- the corrected method (exercise 3.6)
+
+def test_corrected_constants_are_the_reference(ref):
+    for name in ("CORRECTION_RESOLUTION", "MAX_DEPTH", "BEYOND", "SEPARATION_EPS"):
+        assert getattr(fast_pmvc, name) == getattr(ref, name), name
+    assert fast_pmvc.IN_PLANE_EPS == ref.IN_PLANE_EPS
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_corrected_equal_to_the_reference(ref, name):
+    """Same pieces, same candidates, same samples: 1e-12 at resolutions 4 and 16 (the
+    mean-vector form of the back triangles' weights against chapter 1's closed form costs
+    about 1e-15), at interior points and points 1e-3 to 1e-6 of the size from the faces."""
+    V, F = CAGES[name]
+    P = hard_points(V, F)[:10 + 4 * (name != "ant")]
+    for r in (4, 16):
+        W = corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=r)
+        assert np.abs(W - ref.corrected_positive_mean_value_coordinates(P, V, F, resolution=r)).max() < TOL, r
+
+
+def test_corrected_is_mvc_on_convex_cages():
+    for name in ("box", "bar", "tetrahedron"):
+        V, F = CAGES[name]
+        P = inside_points(V, F, 20, seed=75)
+        assert np.array_equal(corrected_positive_mean_value_coordinates_fast(P, V, F),
+                              mean_value_coordinates_fast(P, V, F))
+
+
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10**6), r=st.integers(2, 12))
+def test_corrected_equal_on_random_star_shaped_cages(ref, seed, r):
+    V, F = icosphere_cage(1)
+    V = V * np.random.default_rng(seed).uniform(0.4, 1.6, size=(len(V), 1))
+    P = inside_points(V, F, 4, seed)
+    W = corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=r)
+    assert np.abs(W - ref.corrected_positive_mean_value_coordinates(P, V, F, resolution=r)).max() < TOL
+
+
+def test_corrected_threads_orientation_and_no_points():
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 30, seed=76)
+    W1 = corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=8, threads=1)
+    assert np.array_equal(W1, corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=8, threads=2))
+    np.testing.assert_allclose(corrected_positive_mean_value_coordinates_fast(P, V, F[:, ::-1], resolution=8), W1,
+                               atol=TOL)
+    assert corrected_positive_mean_value_coordinates_fast(np.zeros((0, 3)), V, F).shape == (0, len(V))
+    with pytest.raises(CageError, match="not inside the cage"):
+        corrected_positive_mean_value_coordinates_fast([[50.0, 0, 0]], V, F)
