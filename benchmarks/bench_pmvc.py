@@ -15,7 +15,14 @@ bounding box and kept when their winding number is 1. It prints
     of max_i |W_32[p, i] - W_128[p, i]|, and the same for resolutions 16, 48 and 64,
 (d) the numpy reference ``solutions/pmvc.py`` on a few points, scaled to points per
     second, against the fast path,
-(e) the compile time (fresh cache) or the time to load the compiled code.
+(e) the compile time (fresh cache) or the time to load the compiled code,
+(f) the corrected method (chapter 1's closed form minus the crossings after the first hit,
+    ``corrected_positive_mean_value_coordinates_fast``) at its default resolution: its time
+    with 1 and 2 threads and against the compiled MVC, and the worst error of it and of the
+    cube map (default resolution) against a converged reference: the cube map at resolution
+    512 (1.57 million rays per point) on a subset of the points, whose own convergence is
+    shown by its distance to resolution 256; and the error of the corrected method at
+    other resolutions.
 
 The machine may be shared: the load average is printed before and after, and every time
 comes with the process's CPU time (on a busy machine, CPU time / threads is the better
@@ -45,13 +52,17 @@ ROOT = Path(__file__).resolve().parent.parent
 import numba                                                   # noqa: E402
 
 from cagelab.fast.mvc import mean_value_coordinates_fast       # noqa: E402
-from cagelab.fast.pmvc import RESOLUTION, positive_mean_value_coordinates_fast   # noqa: E402
+from cagelab.fast.pmvc import (CORRECTION_RESOLUTION, RESOLUTION,                # noqa: E402
+                               corrected_positive_mean_value_coordinates_fast,
+                               positive_mean_value_coordinates_fast)
 from cagelab.geometry.inside import winding_number                    # noqa: E402
 from cagelab.geometry.meshes import load_cage, load_mesh                # noqa: E402
 
 
 def load_reference():
-    """solutions/pmvc.py as a module (it is not a package)."""
+    """solutions/pmvc.py as a module (it is not a package; it imports solutions/mvc.py)."""
+    if str(ROOT / "solutions") not in sys.path:
+        sys.path.insert(0, str(ROOT / "solutions"))
     spec = importlib.util.spec_from_file_location("reference_pmvc", ROOT / "solutions" / "pmvc.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -150,7 +161,43 @@ def main():
           f"{len(P) / times[1]:,.0f} points/s: {len(P) / times[1] / (n_reference / t_ref):,.0f}x")
     print(f"    largest difference between the two: {np.abs(W_ref - W_fast).max():.1e}")
 
+    corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, 60 if args.quick else 300)
+
     print("\nload average after:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
+
+
+def corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, n_converged):
+    """(f): the corrected method's time against MVC (``t_mvc``, ``cpu_mvc``: its wall-clock
+    and CPU time with 2 threads) and its error against a converged reference."""
+    print(f"\n(f) corrected PMVC (MVC minus the crossings after the first hit), compiled, "
+          f"default resolution {CORRECTION_RESOLUTION}")
+    corrected_positive_mean_value_coordinates_fast(P[:4], V, F)          # compile or load
+    times, cpu = {}, {}
+    for threads in (1, 2):
+        _, times[threads], cpu[threads] = timed(
+            lambda: corrected_positive_mean_value_coordinates_fast(P, V, F, threads=threads), repeat)
+        print(f"    {threads} thread(s): {times[threads]:6.2f} s   (CPU time {cpu[threads]:6.2f} s)")
+    print(f"    corrected / MVC time ratio: {times[2] / t_mvc:.1f} wall-clock, {cpu[2] / cpu_mvc:.1f} CPU time "
+          f"(goal <= 3)")
+    Q = P[:: max(1, len(P) // n_converged)][:n_converged]
+    W_512, t_512, _ = timed(lambda: positive_mean_value_coordinates_fast(Q, V, F, resolution=512))
+    W_256 = positive_mean_value_coordinates_fast(Q, V, F, resolution=256)
+    print(f"    converged reference: cube map at resolution 512 on {len(Q)} points ({t_512:.1f} s); "
+          f"its distance to resolution 256: largest {np.abs(W_512 - W_256).max():.1e}, "
+          f"median {np.median(np.abs(W_512 - W_256).max(axis=1)):.1e}")
+    worst, p99, median = error_summary(positive_mean_value_coordinates_fast(Q, V, F), W_512)
+    print(f"    cube map, resolution {RESOLUTION:3d} (default): largest {worst:.2e}, 99th percentile {p99:.2e}, "
+          f"median {median:.2e}")
+    for r in (16, 32, CORRECTION_RESOLUTION, 64):
+        W = corrected_positive_mean_value_coordinates_fast(Q, V, F, resolution=r)
+        worst, p99, median = error_summary(W, W_512)
+        label = " (default)" if r == CORRECTION_RESOLUTION else ""
+        print(f"    corrected, resolution {r:3d}{label:10s}: largest {worst:.2e}, 99th percentile {p99:.2e}, "
+              f"median {median:.2e}")
+    W = corrected_positive_mean_value_coordinates_fast(Q, V, F)
+    M = mean_value_coordinates_fast(Q, V, F)
+    print(f"    properties (default): min {W.min():.1e}, partition of unity {np.abs(W.sum(1) - 1).max():.1e}, "
+          f"linear reproduction {np.abs(W @ V - Q).max():.1e}; MVC's min on these points {M.min():.2f}")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,14 @@ itself (the chapter measures both). The pixel centres come in opposite pairs, so
 directions average to zero exactly; that is what makes linear reproduction hold to rounding
 at every resolution (chapter 3 explains why).
 
+The corrected method (:func:`corrected_positive_mean_value_coordinates`, exercise 3.6 is
+its :func:`hidden_exits`) spends no ray where nothing is hidden: PMVC = MVC minus the
+crossings after the first hit, which exist only in directions through a triangle seen from
+its back; chapter 1's closed form gives MVC and the back triangles' entries exactly, and
+only the exits beyond them are sampled, on pieces of the back triangles refined where the
+exit may change. It equals MVC on convex cages to rounding and reproduces linear functions
+to rounding at any resolution.
+
 Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles (either orientation),
 ``P`` (n, 3) query points, strictly inside the cage. ``D`` (k, 3) are unit ray directions and
 ``A`` (k,) their solid angles.

@@ -33,6 +33,12 @@ Triangles are taken in index order and a hit replaces the pixel's current one on
 strictly nearer, so equal distances keep the lowest triangle index, as ``np.argmin`` does in
 the reference.
 
+The corrected method (``corrected_positive_mean_value_coordinates_fast``, the reference's
+``corrected_positive_mean_value_coordinates``) is at the end of this module: chapter 1's
+compiled MVC, the back triangles' weights from the mean-vector form, and the exits beyond
+them by the reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the
+same test file).
+
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
 The first call compiles the kernel (a few seconds); ``cache=True`` stores the machine code
