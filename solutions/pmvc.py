@@ -475,8 +475,8 @@ def hidden_exits(eta, V, F, facing, resolution=CORRECTION_RESOLUTION):
     Returns
     -------
     X : (m,) float64
-        Non-negative; ``sum_i X_i (v_i - eta)`` is the sum of the back triangles' mean
-        vectors (each piece's sample carries its mean vector exactly).
+        Non-negative; ``sum_i X_i (v_i - eta)`` is twice the sum of the back triangles'
+        mean vectors (each piece's sample carries its mean vector exactly).
     """
     _check_resolution(resolution)
     ### BEGIN SOLUTION

@@ -71,7 +71,8 @@ MUTANTS = [
         ("        correction = entries + hidden_exits(", "        correction = -entries + hidden_exits("),
     ], ["test_close_to_a_converged_reference"]),
     ("corrected: a piece's sample weighted by its solid angle instead of |m|", "pmvc", [
-        ("    weight = np.linalg.norm(m)\n", "    weight = _solid_angle(C)\n"),
+        ("    weight = np.linalg.norm(m)\n    d = m / weight\n",
+         "    weight = _solid_angle(C)\n    d = m / np.linalg.norm(m)\n"),
     ], ["test_hidden_exits_carry_the_mean_vectors"]),
     ("corrected: back triangles never subdivided (one sample each)", "pmvc", [
         ("            if len(candidates) > 1 and depth < MAX_DEPTH", "            if False and depth < MAX_DEPTH"),
