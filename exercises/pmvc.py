@@ -285,7 +285,7 @@ def positive_mean_value_coordinates(P, V, F, resolution=RESOLUTION):
 #: Default of the corrected method: the directions of the back triangles are cut into
 #: spherical triangles no larger than a pixel of a cube map at this resolution, but only
 #: where the exit beyond them may change (more than one candidate triangle).
-CORRECTION_RESOLUTION = 48
+CORRECTION_RESOLUTION = 64
 
 #: Deepest subdivision of a back triangle (4**MAX_DEPTH pieces at most).
 MAX_DEPTH = 12
@@ -458,7 +458,7 @@ def corrected_positive_mean_value_coordinates(P, V, F, resolution=CORRECTION_RES
         Cage triangles (closed, manifold, consistently oriented; either orientation).
     resolution : int
         Finest pieces of the back triangles: about a cube-map pixel of this resolution
-        (default 48; on the ant's cage the worst error against a converged reference is
+        (default 64; on the ant's cage the worst error against a converged reference is
         measured by ``benchmarks/bench_pmvc.py``).
 
     Returns

@@ -403,7 +403,7 @@ def positive_mean_value_coordinates_fast(P, V, F, resolution=RESOLUTION, threads
 # circles) is computed once per vertex and per edge with chapter 1's compiled helpers.
 
 #: The reference's constants of the corrected method (checked equal by the tests).
-CORRECTION_RESOLUTION = 48
+CORRECTION_RESOLUTION = 64
 MAX_DEPTH = 12
 BEYOND = 1e-9
 SEPARATION_EPS = 1e-12
