@@ -6,9 +6,9 @@ back: the correction is empty and the result is MVC to rounding (1e-12). Each sa
 exit carries the mean vector of its piece of a back triangle exactly, so linear
 reproduction holds to rounding (1e-12) whatever the sampling; partition of unity and
 non-negativity hold by construction. Closeness to the integral is the sampled part: on the
-ant's cage about 2e-4 at resolution 32 (worst of 300 points), against a fine cube map (resolution 256, itself
-within about 2e-5 of resolution 512). MVC come from the course's compiled chapter 1, the fine
-cube map from the course's compiled chapter 3.
+ant's cage about 2e-4 at resolution 32 (the worst of 300 points, against a cube map at
+resolution 512, itself within 7e-5 of resolution 256). MVC come from the course's compiled
+chapter 1, the fine cube map from the course's compiled chapter 3.
 """
 import numpy as np
 import pytest
@@ -107,8 +107,8 @@ def test_hidden_exits_carry_the_mean_vectors(impl):
 @ex("3.6", points=0.5)
 def test_close_to_a_converged_reference(impl):
     """On the L and the ant's cage, at resolution 32, within 5e-4 of a fine cube map
-    (resolution 256, the course's compiled chapter 3; measured: 1.9e-4 on the worst of 300 ant points
-    against resolution 512)."""
+    (resolution 256, the course's compiled chapter 3; measured against resolution 512: 1.9e-4
+    at the worst of 300 points inside the ant's cage)."""
     for name in ["L", "ant"]:
         V, F = CAGES[name]
         P = inside_points(V, F, 4, seed=84, gap=0.02)
