@@ -33,6 +33,12 @@ Triangles are taken in index order and a hit replaces the pixel's current one on
 strictly nearer, so equal distances keep the lowest triangle index, as ``np.argmin`` does in
 the reference.
 
+The corrected method (``corrected_positive_mean_value_coordinates_fast``, the reference's
+``corrected_positive_mean_value_coordinates``) is at the end of this module: chapter 1's
+compiled MVC, the back triangles' weights from the mean-vector form, and the exits beyond
+them by the reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the
+same test file).
+
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
 The first call compiles the kernel (a few seconds); ``cache=True`` stores the machine code
@@ -41,15 +47,18 @@ in ``__pycache__``.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
 from cagelab.geometry.inside import require_inside
+from cagelab.fast.mvc import _distances_and_directions, _edge_quantities, cage_edges, mean_value_coordinates_fast
 from cagelab.fast.threads import numba_threads
-from cagelab.geometry.validate import CageError, as_cage, as_points, signed_volume
+from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
 
-__all__ = ["positive_mean_value_coordinates_fast", "cube_map_directions", "RESOLUTION", "HIT_EPS"]
+__all__ = ["positive_mean_value_coordinates_fast", "corrected_positive_mean_value_coordinates_fast",
+           "cube_map_directions", "RESOLUTION", "CORRECTION_RESOLUTION", "HIT_EPS"]
 
 #: The reference's default resolution and hit tolerance, repeated here (cagelab does not
 #: import solutions/); ``tests/tooling/test_fast_pmvc.py`` checks that they are the same.
@@ -383,4 +392,416 @@ def positive_mean_value_coordinates_fast(P, V, F, resolution=RESOLUTION, threads
         return W
     with numba_threads(threads) as threads:
         _pmvc_kernel(P, V, F, D, A, int(resolution), orientation, min(threads, len(P)), W)
+    return W
+
+
+# ----------------------------------------------------------------------------------------
+# The corrected method (``solutions/pmvc.py``: corrected_positive_mean_value_coordinates):
+# chapter 1's compiled MVC minus the crossings after the first hit, the exits beyond the
+# back triangles sampled by the same adaptive subdivision as the reference, in the same
+# order. What the point sees of the cage's vertices and edges (unit vectors, angles, great
+# circles) is computed once per vertex and per edge with chapter 1's compiled helpers.
+
+#: The reference's constants of the corrected method (checked equal by the tests).
+CORRECTION_RESOLUTION = 64
+MAX_DEPTH = 12
+BEYOND = 1e-9
+SEPARATION_EPS = 1e-12
+IN_PLANE_EPS = 1e-15             # chapter 1's threshold of a triangle seen edge-on
+STACK = 3 * MAX_DEPTH + 4        # pieces waiting, depth first: 3 per level and the last 4
+
+
+@njit(**_JIT)
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(**_JIT)
+def _mean_vector(C, m):
+    """The integral of omega over the spherical triangle of the corners C (3, 3) (relative
+    to the point) into m (3,): ``sign(det) / 2 sum_j theta_j n_j`` as in the reference.
+    (Scalars only: an array allocated here would cost more than the arithmetic.)"""
+    l0 = math.sqrt(C[0, 0] ** 2 + C[0, 1] ** 2 + C[0, 2] ** 2)
+    l1 = math.sqrt(C[1, 0] ** 2 + C[1, 1] ** 2 + C[1, 2] ** 2)
+    l2 = math.sqrt(C[2, 0] ** 2 + C[2, 1] ** 2 + C[2, 2] ** 2)
+    ax, ay, az = C[0, 0] / l0, C[0, 1] / l0, C[0, 2] / l0
+    bx, by, bz = C[1, 0] / l1, C[1, 1] / l1, C[1, 2] / l1
+    cx, cy, cz = C[2, 0] / l2, C[2, 1] / l2, C[2, 2] / l2
+    m[0] = m[1] = m[2] = 0.0
+    _add_edge(ax, ay, az, bx, by, bz, m)
+    _add_edge(bx, by, bz, cx, cy, cz, m)
+    _add_edge(cx, cy, cz, ax, ay, az, m)
+    det = ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx)
+    half = 0.5 if det > 0 else (-0.5 if det < 0 else 0.0)
+    m[0] *= half
+    m[1] *= half
+    m[2] *= half
+
+
+@njit(**_JIT)
+def _add_edge(ax, ay, az, bx, by, bz, m):
+    """m += theta n for the arc from the unit vector a to b: its angle theta and the unit
+    normal n of its great circle (a x b normalised)."""
+    chord = math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2)
+    cochord = math.sqrt((ax + bx) ** 2 + (ay + by) ** 2 + (az + bz) ** 2)
+    theta = 2.0 * math.atan2(chord, cochord)
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    scale = theta / math.sqrt(nx * nx + ny * ny + nz * nz)
+    m[0] += scale * nx
+    m[1] += scale * ny
+    m[2] += scale * nz
+
+
+@njit(**_JIT)
+def _solid_angle_of(C):
+    """Unsigned solid angle of the triangle C (3, 3) seen from the origin."""
+    a, b, c = C[0], C[1], C[2]
+    la, lb, lc = math.sqrt(_dot3(a, a)), math.sqrt(_dot3(b, b)), math.sqrt(_dot3(c, c))
+    det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+    return abs(2.0 * math.atan2(det, la * lb * lc + _dot3(a, b) * lc + _dot3(b, c) * la + _dot3(c, a) * lb))
+
+
+@njit(**_JIT)
+def _unit_edge_normals(C, G):
+    """G (3, 3): unit normals of the planes through the origin and the edges j -> j + 1
+    of the triangle C (3, 3), pointing into its cone."""
+    for j in range(3):
+        a, b = C[j], C[(j + 1) % 3]
+        G[j, 0], G[j, 1], G[j, 2] = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+    flip = -1.0 if _dot3(C[2], G[0]) < 0.0 else 1.0
+    for j in range(3):
+        length = flip * math.sqrt(_dot3(G[j], G[j]))
+        for x in range(3):
+            G[j, x] /= length
+
+
+@njit(**_JIT)
+def _cone(X, i0, i1, i2, axis):
+    """A cone holding the unit vectors X[i0], X[i1], X[i2]: its unit axis into axis (3,)
+    (their normalised sum), returns (cos, sin) of its half-angle, with a margin that only
+    widens it (the cones only skip the exact tests where these cannot succeed)."""
+    for x in range(3):
+        axis[x] = X[i0, x] + X[i1, x] + X[i2, x]
+    length = math.sqrt(_dot3(axis, axis))
+    for x in range(3):
+        axis[x] /= length
+    c = max(min(_dot3(axis, X[i0]), _dot3(axis, X[i1]), _dot3(axis, X[i2])) - 1e-9, -1.0)
+    return c, math.sqrt(1.0 - c * c)
+
+
+@njit(**_JIT)
+def _cones_meet(a1, c1, s1, a2, c2, s2):
+    """Whether two cones (unit axis, cos and sin of the half-angle) may overlap."""
+    if c1 + c2 <= 0.0:                # half-angles adding up to pi or more
+        return True
+    return _dot3(a1, a2) >= c1 * c2 - s1 * s2
+
+
+@njit(**_JIT)
+def _outside_one_plane(X, i0, i1, i2, G):
+    """True when the unit vectors X[i0], X[i1], X[i2] lie outside one of the unit planes
+    G (3, 3) by more than SEPARATION_EPS (the reference's _separated, one way)."""
+    for j in range(3):
+        if _dot3(X[i0], G[j]) < -SEPARATION_EPS and _dot3(X[i1], G[j]) < -SEPARATION_EPS \
+                and _dot3(X[i2], G[j]) < -SEPARATION_EPS:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _exit_hit(C, n_b, h_b, Wv, F, cands, m):
+    """The reference's _exit_sample: along the mean vector of the piece C (3, 3), the
+    nearest of the triangles F[cands] (corners Wv (m, 3) relative to the point) beyond the
+    back triangle's plane ``x . n_b = h_b``. Returns (triangle or -1, w0, w1, w2): the
+    corner weights times chapter 1's factor, 2 |m| / distance."""
+    _mean_vector(C, m)
+    weight = math.sqrt(_dot3(m, m))
+    dx, dy, dz = m[0] / weight, m[1] / weight, m[2] / weight
+    start = h_b / (dx * n_b[0] + dy * n_b[1] + dz * n_b[2]) * (1.0 + BEYOND)
+    best, best_s, bu, bv = -1, np.inf, 0.0, 0.0
+    for j in cands:
+        a, b, c = F[j, 0], F[j, 1], F[j, 2]
+        ax, ay, az = Wv[a, 0], Wv[a, 1], Wv[a, 2]
+        e1x, e1y, e1z = Wv[b, 0] - ax, Wv[b, 1] - ay, Wv[b, 2] - az
+        e2x, e2y, e2z = Wv[c, 0] - ax, Wv[c, 1] - ay, Wv[c, 2] - az
+        px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+        det = px * e1x + py * e1y + pz * e1z
+        if det == 0.0:
+            continue
+        qx, qy, qz = -ay * e1z + az * e1y, -az * e1x + ax * e1z, -ax * e1y + ay * e1x   # (-a) x e1
+        u = (-px * ax - py * ay - pz * az) / det
+        v = (qx * dx + qy * dy + qz * dz) / det
+        s = (e2x * qx + e2y * qy + e2z * qz) / det
+        if u >= -HIT_EPS and v >= -HIT_EPS and u + v <= 1.0 + HIT_EPS and s > start and s < best_s:
+            best, best_s, bu, bv = j, s, u, v
+    if best < 0:
+        return -1, 0.0, 0.0, 0.0
+    b0, b1, b2 = max(1.0 - bu - bv, 0.0), max(bu, 0.0), max(bv, 0.0)
+    scale = 2.0 * weight / best_s / (b0 + b1 + b2)
+    return best, b0 * scale, b1 * scale, b2 * scale
+
+
+@njit(**_JIT)
+def _exits_beyond(b, Wv, Uv, F, G, axis, cs, facing, cell, X, stack, depth, region_start, region_end,
+                  pool, m, Gp, Cn):
+    """The reference's hidden_exits for the back triangle b, added into X (m,).
+
+    Wv, Uv (m, 3): the vertices relative to the point and their unit vectors; G (t, 3, 3)
+    the triangles' unit inward edge normals, axis (t, 3) and cs (t, 2) their bounding cones
+    (:func:`_cone`). Scratch: stack (STACK, 3, 3) of pieces (popped
+    from the end, as the reference's list), depth, region_start, region_end (STACK,) where
+    each piece's candidate list lies in ``pool`` (siblings share one; a piece writes its
+    own filtered list just past it), m (3,), Gp, Cn (3, 3)."""
+    t = F.shape[0]
+    i0, i1, i2 = F[b, 0], F[b, 1], F[b, 2]
+    n_b = np.empty(3)
+    e1x, e1y, e1z = Wv[i1, 0] - Wv[i0, 0], Wv[i1, 1] - Wv[i0, 1], Wv[i1, 2] - Wv[i0, 2]
+    e2x, e2y, e2z = Wv[i2, 0] - Wv[i0, 0], Wv[i2, 1] - Wv[i0, 1], Wv[i2, 2] - Wv[i0, 2]
+    n_b[0], n_b[1], n_b[2] = e1y * e2z - e1z * e2y, e1z * e2x - e1x * e2z, e1x * e2y - e1y * e2x
+    h_b = _dot3(Wv[i0], n_b)
+    count = 0
+    for f in range(t):                # fronts with a corner beyond b's plane, near b
+        if facing[f] > 0 and _cones_meet(axis[b], cs[b, 0], cs[b, 1], axis[f], cs[f, 0], cs[f, 1]) \
+                and (_dot3(Wv[F[f, 0]], n_b) / h_b > 1.0 + BEYOND
+                              or _dot3(Wv[F[f, 1]], n_b) / h_b > 1.0 + BEYOND
+                              or _dot3(Wv[F[f, 2]], n_b) / h_b > 1.0 + BEYOND):
+            pool[count] = f
+            count += 1
+    for k in range(3):
+        for x in range(3):
+            stack[0, k, x] = Wv[F[b, k], x]
+    depth[0], region_start[0], region_end[0] = 0, 0, count
+    top = 1
+    while top > 0:
+        top -= 1
+        C = stack[top]                # a view: the children overwrite it once it is used
+        lo, hi, level = region_start[top], region_end[top], depth[top]
+        _unit_edge_normals(C, Gp)
+        for k in range(3):
+            length = math.sqrt(_dot3(C[k], C[k]))
+            for x in range(3):
+                Cn[k, x] = C[k, x] / length
+        cp, sp = _cone(Cn, 0, 1, 2, m)
+        k = 0
+        for c in range(lo, hi):       # the candidates that may be seen through the piece
+            f = pool[c]
+            if _cones_meet(m, cp, sp, axis[f], cs[f, 0], cs[f, 1]) and not (_outside_one_plane(Cn, 0, 1, 2, G[f])
+                    or _outside_one_plane(Uv, F[f, 0], F[f, 1], F[f, 2], Gp)):
+                pool[hi + k] = f
+                k += 1
+        if k > 1 and level < MAX_DEPTH and _solid_angle_of(C) > cell:
+            # The reference's _split order: (a, ab, ca), (ab, b, bc), (ca, bc, c),
+            # (bc, ca, ab); the first child is written last, over the parent.
+            for x in range(3):
+                a, b_, c_ = C[0, x], C[1, x], C[2, x]
+                ab, bc, ca = (a + b_) / 2, (b_ + c_) / 2, (c_ + a) / 2
+                stack[top + 1, 0, x], stack[top + 1, 1, x], stack[top + 1, 2, x] = ab, b_, bc
+                stack[top + 2, 0, x], stack[top + 2, 1, x], stack[top + 2, 2, x] = ca, bc, c_
+                stack[top + 3, 0, x], stack[top + 3, 1, x], stack[top + 3, 2, x] = bc, ca, ab
+                stack[top, 0, x], stack[top, 1, x], stack[top, 2, x] = a, ab, ca
+            for child in range(4):
+                depth[top + child] = level + 1
+                region_start[top + child], region_end[top + child] = hi, hi + k
+            top += 4
+            continue
+        if k > 0:
+            j, w0, w1, w2 = _exit_hit(C, n_b, h_b, Wv, F, pool[hi:hi + k], m)
+            if j >= 0:
+                X[F[j, 0]] += w0
+                X[F[j, 1]] += w1
+                X[F[j, 2]] += w2
+
+
+@njit(**_JIT)
+def _solve3(H, g, out):
+    """out = H^-1 g for H (3, 3) symmetric positive definite (Cramer's rule)."""
+    d = H[0, 0] * (H[1, 1] * H[2, 2] - H[1, 2] * H[2, 1]) - H[0, 1] * (H[1, 0] * H[2, 2] - H[1, 2] * H[2, 0]) \
+        + H[0, 2] * (H[1, 0] * H[2, 1] - H[1, 1] * H[2, 0])
+    for col in range(3):
+        M = H.copy()
+        for r in range(3):
+            M[r, col] = g[r]
+        out[col] = (M[0, 0] * (M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1])
+                    - M[0, 1] * (M[1, 0] * M[2, 2] - M[1, 2] * M[2, 0])
+                    + M[0, 2] * (M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0])) / d
+
+
+@njit(**_JIT)
+def _restore_linear_precision(row, Xs):
+    """The reference's _restore_linear_precision, in place on row (m,) >= 0 with Xs (m, 3)
+    the vertices minus the point over the cage's size."""
+    m = row.shape[0]
+    lam, g, step = np.zeros(3), np.zeros(3), np.zeros(3)
+    H = np.zeros((3, 3))
+    for _ in range(30):
+        total = 0.0
+        g[:] = 0.0
+        H[:, :] = 0.0
+        for v in range(m):
+            e = row[v] * math.exp(Xs[v, 0] * lam[0] + Xs[v, 1] * lam[1] + Xs[v, 2] * lam[2])
+            total += e
+            for x in range(3):
+                g[x] += e * Xs[v, x]
+                for y in range(3):
+                    H[x, y] += e * Xs[v, x] * Xs[v, y]
+        if max(abs(g[0]), abs(g[1]), abs(g[2])) <= 1e-15 * total:
+            break
+        _solve3(H, g, step)
+        lam -= step
+    for v in range(m):
+        row[v] *= math.exp(Xs[v, 0] * lam[0] + Xs[v, 1] * lam[1] + Xs[v, 2] * lam[2])
+
+
+@njit(**_JIT)
+def _corrected_point(o, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, size, cell, s, row):
+    """One point's corrected PMVC into row (m,), from its chapter 1 coordinates W_mvc (m,).
+
+    The back triangles' closed-form weights and the total S of all triangles' weights come
+    from the mean-vector form ``w = 2 M^-1 m`` (M the corners minus the point, m from the
+    edges' angles and great circles), so that ``S W_mvc`` are chapter 1's unnormalised
+    weights. ``s``: the thread's scratch (see :func:`_scratch`)."""
+    t, nv = F.shape[0], V.shape[0]
+    Wv, Uv = s.Wv, s.Uv
+    _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
+    _edge_quantities(Uv, edges, s.theta, s.sin_t, s.normal)
+    backs = 0
+    for j in range(t):
+        det = tri_sign[j, 0] * _dot3(Uv[F[j, 0]], s.normal[tri_edges[j, 0]])   # det[u0, u1, u2]
+        s.facing[j] = 1 if orientation * det > IN_PLANE_EPS else (-1 if orientation * det < -IN_PLANE_EPS else 0)
+        backs += s.facing[j] < 0
+    if backs == 0:                    # nothing hidden: MVC
+        for v in range(nv):
+            row[v] = W_mvc[v]
+        return
+    for v in range(nv):
+        s.entries[v] = 0.0
+        s.X[v] = 0.0
+        for x in range(3):
+            s.Xs[v, x] = Wv[v, x] / size
+    S = 0.0
+    m = s.m
+    for j in range(t):
+        if s.facing[j] == 0:
+            continue
+        sign = 1.0 if orientation * s.facing[j] > 0 else -1.0          # sign of det[u0, u1, u2]
+        m[0] = m[1] = m[2] = 0.0
+        for i in range(3):            # edge opposite corner i: u_{i+1} x u_{i-1} = tri_sign normal
+            e = tri_edges[j, i]
+            scale = 0.5 * sign * tri_sign[j, i] * s.theta[e] / s.sin_t[e]
+            for x in range(3):
+                m[x] += scale * s.normal[e, x]
+                # unit inward normals of the edge planes, in the order (0 1), (1 2), (2 0)
+                s.G[j, (i + 2) % 3, x] = sign * tri_sign[j, i] * s.normal[e, x] / s.sin_t[e]
+        s.cs[j, 0], s.cs[j, 1] = _cone(Uv, F[j, 0], F[j, 1], F[j, 2], s.axis[j])
+        a, b, c = Wv[F[j, 0]], Wv[F[j, 1]], Wv[F[j, 2]]
+        triple = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+        # M^-1 m by the cofactors (rows b x c, c x a, a x b over det M); M^-1 m >= 0, the
+        # mean vector pointing into the triangle: chapter 1's sign is the facing.
+        scale = 2.0 * s.facing[j] / triple
+        w0 = ((b[1] * c[2] - b[2] * c[1]) * m[0] + (b[2] * c[0] - b[0] * c[2]) * m[1]
+              + (b[0] * c[1] - b[1] * c[0]) * m[2]) * scale
+        w1 = ((c[1] * a[2] - c[2] * a[1]) * m[0] + (c[2] * a[0] - c[0] * a[2]) * m[1]
+              + (c[0] * a[1] - c[1] * a[0]) * m[2]) * scale
+        w2 = ((a[1] * b[2] - a[2] * b[1]) * m[0] + (a[2] * b[0] - a[0] * b[2]) * m[1]
+              + (a[0] * b[1] - a[1] * b[0]) * m[2]) * scale
+        S += w0 + w1 + w2
+        if s.facing[j] < 0:
+            s.entries[F[j, 0]] += w0
+            s.entries[F[j, 1]] += w1
+            s.entries[F[j, 2]] += w2
+    for b in range(t):
+        if s.facing[b] < 0:
+            _exits_beyond(b, Wv, Uv, F, s.G, s.axis, s.cs, s.facing, cell, s.X, s.stack, s.depth, s.region_start,
+                          s.region_end, s.pool, m, s.Gp, s.Cn)
+    negative = False
+    for v in range(nv):
+        row[v] = S * W_mvc[v] - s.entries[v] - s.X[v]
+        if row[v] < 0.0:
+            negative = True
+            row[v] = 0.0
+    if negative:
+        _restore_linear_precision(row, s.Xs)
+    total = 0.0
+    for v in range(nv):
+        total += row[v]
+    for v in range(nv):
+        row[v] /= total
+
+
+#: A thread's scratch arrays for :func:`_corrected_point` (numba passes a namedtuple of
+#: arrays as one argument).
+_Scratch = namedtuple("_Scratch", "Wv Uv dv theta sin_t normal facing G axis cs entries X Xs stack depth "
+                                  "region_start region_end pool m Gp Cn")
+
+
+@njit(**_JIT)
+def _scratch(nv, t, e):
+    """Scratch for one thread: per vertex Wv, Uv (m, 3), dv, entries, X (m,), Xs (m, 3);
+    per edge theta, sin_t (e,), normal (e, 3); per triangle facing (t,), G (t, 3, 3), axis
+    (t, 3), cs (t, 2); the
+    stack of pieces and the candidate pool."""
+    return _Scratch(np.empty((nv, 3)), np.empty((nv, 3)), np.empty(nv), np.empty(e), np.empty(e),
+                    np.empty((e, 3)), np.empty(t, dtype=np.int64), np.empty((t, 3, 3)), np.empty((t, 3)),
+                    np.empty((t, 2)), np.empty(nv),
+                    np.empty(nv), np.empty((nv, 3)), np.empty((STACK, 3, 3)), np.empty(STACK, dtype=np.int64),
+                    np.empty(STACK, dtype=np.int64), np.empty(STACK, dtype=np.int64),
+                    np.empty((MAX_DEPTH + 2) * t, dtype=np.int64), np.empty(3), np.empty((3, 3)),
+                    np.empty((3, 3)))
+
+
+@njit(parallel=True, **_JIT)
+def _corrected_kernel(P, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, size, cell, workers, W):
+    """Fill W (n, m); each thread takes a contiguous share of the points P (n, 3)."""
+    n, nv, t = P.shape[0], V.shape[0], F.shape[0]
+    for k in prange(workers):
+        s = _scratch(nv, t, edges.shape[0])
+        for p in range(k * n // workers, (k + 1) * n // workers):
+            _corrected_point(P[p], V, F, edges, tri_edges, tri_sign, W_mvc[p], orientation, size, cell, s, W[p])
+
+
+def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTION_RESOLUTION, threads=None):
+    """The corrected method, compiled: same arguments, result (to 1e-12) and errors as
+    ``solutions.pmvc.corrected_positive_mean_value_coordinates``.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+    resolution : int
+        Finest pieces of the back triangles: about a cube-map pixel of this resolution.
+    threads : int, optional
+        Number of threads; the result does not depend on it.
+
+    Returns
+    -------
+    W : (n, m) float64
+        Non-negative; rows sum to one and ``W @ V`` reproduces ``P``.
+
+    Raises
+    ------
+    CageError
+        As ``positive_mean_value_coordinates_fast``.
+    ValueError
+        For a number of threads out of range.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    _check_resolution(resolution)
+    require_inside(P, V, F, "Positive mean value coordinates")
+    W = np.empty((len(P), len(V)))
+    if len(P) == 0:
+        return W
+    orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
+    cell = 4.0 * np.pi / (6.0 * resolution**2)
+    edges, tri_edges, tri_sign = cage_edges(F)
+    with numba_threads(threads) as threads:
+        W_mvc = mean_value_coordinates_fast(P, V, F, threads=threads)
+        _corrected_kernel(P, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, cage_scale(V), cell,
+                          min(threads, len(P)), W)
     return W
