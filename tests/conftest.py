@@ -115,6 +115,16 @@ def compiled(module, function):
     return getattr(loaded, function)
 
 
+def mean_value_coordinates_fast(P, V, F):
+    """Chapter 1's compiled MVC (see :func:`compiled`)."""
+    return compiled("mvc", "mean_value_coordinates_fast")(P, V, F)
+
+
+def positive_mean_value_coordinates_fast(P, V, F, **kwargs):
+    """Chapter 3's compiled cube-map PMVC (see :func:`compiled`)."""
+    return compiled("pmvc", "positive_mean_value_coordinates_fast")(P, V, F, **kwargs)
+
+
 def load_reference(module):
     """The reference ``solutions/<module>.py``, loaded from its file (as ``reference_<module>``):
     for the tests of the course's own code (fast paths, the reference's accuracy), never

@@ -13,7 +13,7 @@ from cagelab import CageError
 from cagelab.grading.checks import PropertyFailure, call, check_all, check_close
 from cagelab.geometry.inside import winding_number
 
-from ..conftest import compiled, inside_points, outside_points
+from ..conftest import inside_points, mean_value_coordinates_fast, outside_points
 from .helpers import (SQRT3, TEST_CAGES, distances, each_cage, grid_nodes, hat_functions, hc,
                       on_cage_points, size)
 
@@ -121,7 +121,7 @@ def test_more_local_than_mvc(impl):
     def test(name, V, F):
         P = sample(name)
         W = cached(impl, name) if name in PROPERTY_CAGES else hc(impl, name, P, RESOLUTION)
-        M = compiled("mvc", "mean_value_coordinates_fast")(P, V, F)
+        M = mean_value_coordinates_fast(P, V, F)
         far = np.linalg.norm(P[:, None] - V[None], axis=2) > 0.5 * size(V)
         rows = far.any(axis=1)
         hc_far, mvc_far = (np.abs(W) * far).sum(axis=1)[rows], (np.abs(M) * far).sum(axis=1)[rows]

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
-from cagelab.fast.mvc import mean_value_coordinates_fast
-from cagelab.fast.pmvc import positive_mean_value_coordinates_fast
 
-from ..conftest import CAGES, convex_hull_cage, face_normals, inside_points
+from ..conftest import (CAGES, convex_hull_cage, face_normals, inside_points,
+                       mean_value_coordinates_fast, positive_mean_value_coordinates_fast)
+
 
 ex = pytest.mark.exercise
 RESOLUTION = 16          # the tests' own, coarser than the default: the properties hold at any
