@@ -34,12 +34,19 @@ ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
 #: The far field: a triangle whose longest edge is below FAR_RATIO times the distance to
-#: its nearest corner (seen under less than about 30 degrees) is integrated with a
-#: FAR_ORDER x FAR_ORDER Gauss rule instead of the closed form (see _mvc_chunk). The test
-#: is geometric on purpose: far away the closed form is too inaccurate to tell, from its
-#: own weights, where it is inaccurate.
+#: its nearest corner (seen under less than about 30 degrees) is integrated with a Gauss
+#: rule instead of the closed form (see _mvc_chunk). The test is geometric on purpose: far
+#: away the closed form is too inaccurate to tell, from its own weights, where it is
+#: inaccurate.
 FAR_RATIO = 0.5
-FAR_ORDER = 10
+#: The Gauss rule's order (order x order nodes) by the same ratio, longest edge / nearest
+#: corner's distance: a triangle takes the order of the first bound its ratio is below.
+#: The smaller the triangle looks, the smoother its integrand and the fewer nodes it needs;
+#: each order is the lowest whose error, just below its bound, is at the rounding floor
+#: (that of order 12). Measured on 300 random triangles per bound against Ju et al.'s
+#: closed form in 60-digit arithmetic (relative error of the three weights, median / max):
+#: see far_triangle_weights.
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (FAR_RATIO, 9))
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -193,7 +200,7 @@ def _collapsed_gauss_rule(order):
     return np.stack([1 - s, s * (1 - t), s * t], axis=1), weights
 
 
-FAR_RULE = _collapsed_gauss_rule(FAR_ORDER)
+FAR_RULES = tuple(_collapsed_gauss_rule(order) for _, order in FAR_ORDERS)
 
 
 def far_triangle_weights(E):
@@ -232,16 +239,39 @@ def far_triangle_weights(E):
     # so the cage stays closed and its triangles' weights cancel as they should. (Dividing
     # by the distance itself would round each triangle's corners differently, and that gap
     # between the triangles costs digits in proportion to the squared distance.)
-    _, scale = np.frexp(_norm(E).min(axis=-1))                # (k,) exponents
+    nearest = _norm(E).min(axis=-1)                           # (k,)
+    band = far_band(_norm(E[:, NEXT] - E[:, PREV]).max(axis=-1), nearest)
+    _, scale = np.frexp(nearest)                              # (k,) exponents
     E = np.ldexp(E, -scale[:, None, None])
+    w = np.zeros((len(E), 3))
+    # Each band of triangles with its own rule: the closer the triangle, the more nodes.
+    for b, rule in enumerate(FAR_RULES):
+        rows = np.flatnonzero(band == b)
+        w[rows] = _gauss_rule_weights(E[rows], rule)
+    return np.ldexp(w, -scale[:, None])
+
+
+def far_band(longest_edge, nearest):
+    """Index in FAR_ORDERS of the first bound that ``longest_edge / nearest`` is below (the
+    last one for a triangle that does not look small): (...), (...) -> (...) int.
+
+    Compared as ``longest_edge < bound * nearest``, the form of the far-field test."""
+    bounds = np.array([bound for bound, _ in FAR_ORDERS])
+    band = (longest_edge[..., None] >= bounds * nearest[..., None]).sum(axis=-1)
+    return np.minimum(band, len(FAR_ORDERS) - 1)
+
+
+def _gauss_rule_weights(E, rule):
+    """``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` for corners E (k, 3, 3) (already scaled)
+    and a rule (barycentric nodes (q, 3), weights (q,)): (k, 3)."""
     N = np.cross(E[:, 1] - E[:, 0], E[:, 2] - E[:, 0])       # (k, 3)
     w = np.zeros((len(E), 3))
     # One node at a time: the temporaries are (k, 3), not (k, q, 3).
-    for b, omega in zip(*FAR_RULE):
+    for b, omega in zip(*rule):
         X = b[0] * E[:, 0] + b[1] * E[:, 1] + b[2] * E[:, 2]  # (k, 3) node - eta
         r2 = np.einsum("kx,kx->k", X, X)
         w += (omega * np.einsum("kx,kx->k", X, N) / (r2 * r2))[:, None] * b
-    return np.ldexp(w, -scale[:, None])
+    return w
 
 
 # Exercise 1.3 (2 points): the weights of a point lying on the triangle

@@ -65,7 +65,7 @@ from cagelab.fast.threads import numba_threads
 from cagelab.geometry.validate import as_cage, as_points, cage_scale
 
 __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
-           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDER"]
+           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDERS"]
 
 #: The reference's thresholds, repeated here (cagelab does not import solutions/);
 #: ``tests/tooling/test_fast_mvc.py`` checks that they are the same as in ``solutions/mvc.py``.
@@ -77,10 +77,12 @@ ON_VERTEX_EPS = 1e-12
 SMALL_ANGLE_SUM = 0.1
 
 #: The reference's far field: a triangle whose longest edge is below FAR_RATIO times its
-#: nearest corner's distance is integrated by a FAR_ORDER x FAR_ORDER Gauss rule
-#: (:func:`_far_triangle_weights`) instead of the closed form, whatever the point.
+#: nearest corner's distance is integrated by a Gauss rule (:func:`_far_triangle_weights`)
+#: instead of the closed form, whatever the point; its order is that of the first bound
+#: of FAR_ORDERS its ratio longest edge / nearest distance is below (fewer nodes for the
+#: triangles that look smaller, whose integrand is smoother).
 FAR_RATIO = 0.5
-FAR_ORDER = 10
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (FAR_RATIO, 9))
 
 #: Options of every compiled function: machine code cached on disk; no fast-math (it would
 #: reorder and fuse operations and break the equality with the reference); the numpy error
@@ -215,18 +217,25 @@ def _closed_form_weights(U, d, th0, th1, th2, st0, st1, st2, det, h, i0, i1, i2,
 
 
 @njit(**_JIT)
-def _is_far(E, d, i0, i1, i2):
-    """The reference's test for a small-looking triangle: longest edge (from the corner
-    vectors E, as the reference subtracts them) below FAR_RATIO times the nearest
-    corner's distance."""
+def _far_band(E, d, i0, i1, i2, bounds):
+    """The reference's test for a small-looking triangle and its band (far_band): -1 unless
+    the longest edge (from the corner vectors E, as the reference subtracts them) is below
+    FAR_RATIO times the nearest corner's distance, else the first b with the longest edge
+    below ``bounds[b]`` (FAR_ORDERS' bounds, the last one FAR_RATIO) times that distance."""
     l0 = math.sqrt(((E[i1, 0] - E[i2, 0]) ** 2 + (E[i1, 2] - E[i2, 2]) ** 2) + (E[i1, 1] - E[i2, 1]) ** 2)
     l1 = math.sqrt(((E[i2, 0] - E[i0, 0]) ** 2 + (E[i2, 2] - E[i0, 2]) ** 2) + (E[i2, 1] - E[i0, 1]) ** 2)
     l2 = math.sqrt(((E[i0, 0] - E[i1, 0]) ** 2 + (E[i0, 2] - E[i1, 2]) ** 2) + (E[i0, 1] - E[i1, 1]) ** 2)
-    return max(l0, l1, l2) < FAR_RATIO * min(d[i0], d[i1], d[i2])
+    longest, nearest = max(l0, l1, l2), min(d[i0], d[i1], d[i2])
+    if not longest < FAR_RATIO * nearest:
+        return -1
+    for b in range(bounds.shape[0]):
+        if longest < bounds[b] * nearest:
+            return b
+    return bounds.shape[0] - 1
 
 
 @njit(**_JIT)
-def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
+def _far_triangle_weights(E, d, i0, i1, i2, bary, omega, first, stop):
     """The weights of one triangle by quadrature (solutions/mvc.py, far_triangle_weights):
     ``w_i = sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k}
     E_k`` (the point to the node), with ``N = (E_1 - E_0) x (E_2 - E_0)``. Seen from far
@@ -236,7 +245,8 @@ def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
 
     As in the reference, the corners are first scaled by the power of two that brings the
     nearest one to [1/2, 1) (exact, so neighbouring triangles keep sharing their corners,
-    and no power of the distance overflows), and the nodes are added in the reference's
+    and no power of the distance overflows), and the nodes ``first:stop`` of ``bary``,
+    ``omega`` (the triangle's rule among the packed rules) are added in the reference's
     order. Returns (w0, w1, w2)."""
     _, e = math.frexp(min(d[i0], d[i1], d[i2]))
     x0, y0, z0 = math.ldexp(E[i0, 0], -e), math.ldexp(E[i0, 1], -e), math.ldexp(E[i0, 2], -e)
@@ -246,7 +256,7 @@ def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
     bx, by, bz = x2 - x0, y2 - y0, z2 - z0
     nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
     w0 = w1 = w2 = 0.0
-    for k in range(omega.shape[0]):
+    for k in range(first, stop):
         b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
         x = b0 * x0 + b1 * x1 + b2 * x2
         y = b0 * y0 + b1 * y1 + b2 * y2
@@ -260,8 +270,8 @@ def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
 
 
 @njit(**_JIT)
-def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol, bary, omega,
-               E, d, U, theta, sin_t, normal, w, row):
+def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary,
+               omega, E, d, U, theta, sin_t, normal, w, row):
     """Mean value coordinates of the point (px, py, pz) into ``row`` (m,). Scratch:
     E, U (m, 3), d (m,) per vertex; theta, sin_t (e,), normal (e, 3) per edge; w (t, 3) per
     triangle corner."""
@@ -282,8 +292,10 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
         i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
         # A triangle that looks small (it cannot hold the point): the Gauss rule, as the
         # reference does, which computes the closed form too and then overwrites it.
-        if _is_far(E, d, i0, i1, i2):
-            w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, d, i0, i1, i2, bary, omega)
+        band = _far_band(E, d, i0, i1, i2, bounds)
+        if band >= 0:
+            w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, d, i0, i1, i2, bary, omega,
+                                                              start[band], start[band + 1])
             continue
         e0, e1, e2 = tri_edges[j, 0], tri_edges[j, 1], tri_edges[j, 2]   # edge opposite corner i
         th0, th1, th2 = theta[e0], theta[e1], theta[e2]
@@ -392,7 +404,8 @@ def _pairwise_sum(a):
 
 
 @njit(parallel=True, **_JIT)
-def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega, workers, W):
+def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary, omega,
+                workers, W):
     """Fill W (n, m) with the coordinates of the points P (n, 3). Each of the ``workers``
     threads takes a contiguous share of the points and allocates its scratch once; it
     writes only its points' rows, so the threads never write to the same memory."""
@@ -408,7 +421,8 @@ def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega, wo
         w = np.empty((t, 3))
         for p in range(k * n // workers, (k + 1) * n // workers):
             _one_point(P[p, 0], P[p, 1], P[p, 2], V, F, F_flat, edges, tri_edges, tri_sign,
-                       vertex_tol, bary, omega, E, d, U, theta, sin_t, normal, w, W[p])
+                       vertex_tol, bounds, start, bary, omega, E, d, U, theta, sin_t, normal,
+                       w, W[p])
 
 
 def collapsed_gauss_rule(order):
@@ -422,7 +436,17 @@ def collapsed_gauss_rule(order):
     return np.ascontiguousarray(np.stack([1 - s, s * (1 - t), s * t], axis=1)), weights
 
 
-FAR_RULE = collapsed_gauss_rule(FAR_ORDER)
+FAR_RULES = tuple(collapsed_gauss_rule(order) for _, order in FAR_ORDERS)
+
+
+def packed_far_rules():
+    """FAR_ORDERS and FAR_RULES as the kernel takes them: bounds (b,), ``start`` (b + 1,)
+    such that band b's nodes are rows ``start[b]:start[b + 1]`` of the concatenated
+    barycentric nodes (q, 3) and weights (q,)."""
+    bounds = np.array([bound for bound, _ in FAR_ORDERS])
+    start = np.cumsum([0] + [len(omega) for _, omega in FAR_RULES]).astype(np.int64)
+    bary = np.ascontiguousarray(np.concatenate([nodes for nodes, _ in FAR_RULES]))
+    return bounds, start, bary, np.concatenate([omega for _, omega in FAR_RULES])
 
 
 def cage_edges(F):
@@ -481,9 +505,9 @@ def mean_value_coordinates_fast(P, V, F, threads=None):
     V, F = as_cage(V, F, require_outward=False)
     edges, tri_edges, tri_sign = cage_edges(F)
     vertex_tol = ON_VERTEX_EPS * cage_scale(V)
-    bary, omega = FAR_RULE
+    bounds, start, bary, omega = packed_far_rules()
     W = np.empty((len(P), len(V)))
     with numba_threads(threads) as threads:
-        _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega,
-                    min(threads, len(P)), W)
+        _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary,
+                    omega, min(threads, len(P)), W)
     return W

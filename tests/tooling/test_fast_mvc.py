@@ -81,10 +81,12 @@ def hard_points(V, F, seed=0, faces=48):
 
 
 def test_constants_and_quadrature_rule_are_the_reference(ref):
-    for name in ("ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDER"):
+    for name in ("ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDERS"):
         assert getattr(fast_mvc, name) == getattr(ref, name), name
-    for mine, theirs in zip(fast_mvc.FAR_RULE, ref.FAR_RULE):
-        np.testing.assert_array_equal(mine, theirs)
+    assert len(fast_mvc.FAR_RULES) == len(ref.FAR_RULES) == len(ref.FAR_ORDERS)
+    for mine, theirs in zip(fast_mvc.FAR_RULES, ref.FAR_RULES):
+        for mine_part, their_part in zip(mine, theirs):
+            np.testing.assert_array_equal(mine_part, their_part)
 
 
 @pytest.mark.parametrize("name", list(CAGES))
