@@ -48,7 +48,7 @@ FAR_RATIO = 0.5
 #: (that of order 12). Measured on 300 random triangles per bound against Ju et al.'s
 #: closed form in 60-digit arithmetic (relative error of the three weights, median / max):
 #: see far_triangle_weights.
-FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (FAR_RATIO, 9))
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (0.4, 9), (FAR_RATIO, 10))
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.

@@ -77,12 +77,12 @@ ON_VERTEX_EPS = 1e-12
 SMALL_ANGLE_SUM = 0.1
 
 #: The reference's far field: a triangle whose longest edge is below FAR_RATIO times its
-#: nearest corner's distance is integrated by a Gauss rule (:func:`_far_triangle_weights`)
+#: nearest corner's distance is integrated by a Gauss rule (:func:`_far_weights`)
 #: instead of the closed form, whatever the point; its order is that of the first bound
 #: of FAR_ORDERS its ratio longest edge / nearest distance is below (fewer nodes for the
 #: triangles that look smaller, whose integrand is smoother).
 FAR_RATIO = 0.5
-FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (FAR_RATIO, 9))
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (0.4, 9), (FAR_RATIO, 10))
 
 #: Options of every compiled function: machine code cached on disk; no fast-math (it would
 #: reorder and fuse operations and break the equality with the reference); the numpy error
@@ -235,46 +235,76 @@ def _far_band(E, d, i0, i1, i2, bounds):
 
 
 @njit(**_JIT)
-def _far_triangle_weights(E, d, i0, i1, i2, bary, omega, first, stop):
-    """The weights of one triangle by quadrature (solutions/mvc.py, far_triangle_weights):
-    ``w_i = sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k}
-    E_k`` (the point to the node), with ``N = (E_1 - E_0) x (E_2 - E_0)``. Seen from far
-    away the triangle is a smooth integrand, and the rule is exact to rounding where the
-    closed form loses two (Ju et al.'s formula as written) to three (the reference's
-    rewrite) digits per decade of distance, as chapter 1 measures.
-
-    As in the reference, the corners are first scaled by the power of two that brings the
-    nearest one to [1/2, 1) (exact, so neighbouring triangles keep sharing their corners,
-    and no power of the distance overflows), and the nodes ``first:stop`` of ``bary``,
-    ``omega`` (the triangle's rule among the packed rules) are added in the reference's
-    order. Returns (w0, w1, w2)."""
+def _scaled_corners(E, d, i0, i1, i2, C, jj):
+    """Column ``jj`` of C (12, t): a small-looking triangle's corners ``E_k`` (x0, y0, z0,
+    x1, ..., z2) and ``N = (E_1 - E_0) x (E_2 - E_0)`` (nx, ny, nz), all scaled, as in the
+    reference's far_triangle_weights, by the power of two that brings the nearest corner to
+    [1/2, 1) (exact, so neighbouring triangles keep sharing their corners, and no power of
+    the distance overflows). Returns the exponent e (the weights scale back by 2^-e)."""
     _, e = math.frexp(min(d[i0], d[i1], d[i2]))
-    x0, y0, z0 = math.ldexp(E[i0, 0], -e), math.ldexp(E[i0, 1], -e), math.ldexp(E[i0, 2], -e)
-    x1, y1, z1 = math.ldexp(E[i1, 0], -e), math.ldexp(E[i1, 1], -e), math.ldexp(E[i1, 2], -e)
-    x2, y2, z2 = math.ldexp(E[i2, 0], -e), math.ldexp(E[i2, 1], -e), math.ldexp(E[i2, 2], -e)
-    ax, ay, az = x1 - x0, y1 - y0, z1 - z0
-    bx, by, bz = x2 - x0, y2 - y0, z2 - z0
-    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-    w0 = w1 = w2 = 0.0
+    for c in range(3):
+        C[c, jj] = math.ldexp(E[i0, c], -e)
+        C[3 + c, jj] = math.ldexp(E[i1, c], -e)
+        C[6 + c, jj] = math.ldexp(E[i2, c], -e)
+    ax, ay, az = C[3, jj] - C[0, jj], C[4, jj] - C[1, jj], C[5, jj] - C[2, jj]
+    bx, by, bz = C[6, jj] - C[0, jj], C[7, jj] - C[1, jj], C[8, jj] - C[2, jj]
+    C[9, jj], C[10, jj], C[11, jj] = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return e
+
+
+@njit(**_JIT)
+def _band_quadrature(C, acc, bary, omega, first, stop, count):
+    """Add to ``acc[:, jj]`` (3, t) ``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the
+    nodes ``first:stop`` of ``bary`` (q, 3), ``omega`` (q,), for the ``count`` triangles of
+    C (12, t) (:func:`_scaled_corners`), ``X_q = sum_k b_{q,k} E_k`` the point to the node.
+
+    The loop over the triangles is the inner one: its iterations are independent, so LLVM
+    vectorises it (4 triangles at a time with AVX2, about 10 times faster than one triangle
+    at a time), while each triangle still adds its nodes one after the other in the
+    reference's order, with the reference's operations: the bits are the reference's."""
     for k in range(first, stop):
-        b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
-        x = b0 * x0 + b1 * x1 + b2 * x2
-        y = b0 * y0 + b1 * y1 + b2 * y2
-        z = b0 * z0 + b1 * z1 + b2 * z2
-        r2 = (x * x + z * z) + y * y                          # np.einsum's order (_dot)
-        kernel = omega[k] * ((x * nx + z * nz) + y * ny) / (r2 * r2)
-        w0 += kernel * b0
-        w1 += kernel * b1
-        w2 += kernel * b2
-    return math.ldexp(w0, -e), math.ldexp(w1, -e), math.ldexp(w2, -e)
+        b0, b1, b2, om = bary[k, 0], bary[k, 1], bary[k, 2], omega[k]
+        for jj in range(count):
+            x = b0 * C[0, jj] + b1 * C[3, jj] + b2 * C[6, jj]
+            y = b0 * C[1, jj] + b1 * C[4, jj] + b2 * C[7, jj]
+            z = b0 * C[2, jj] + b1 * C[5, jj] + b2 * C[8, jj]
+            r2 = (x * x + z * z) + y * y                      # np.einsum's order (_dot)
+            kernel = om * ((x * C[9, jj] + z * C[11, jj]) + y * C[10, jj]) / (r2 * r2)
+            acc[0, jj] += kernel * b0
+            acc[1, jj] += kernel * b1
+            acc[2, jj] += kernel * b2
+
+
+@njit(**_JIT)
+def _far_weights(E, d, F, band_of, start, bary, omega, C, acc, index, expo, w):
+    """The weights ``w[j]`` (t, 3) of the small-looking triangles by quadrature
+    (solutions/mvc.py, far_triangle_weights), band by band: ``band_of[j]`` (t,) is the
+    triangle's band (:func:`_far_band`, -1 for the others), and band b's rule is the nodes
+    ``start[b]:start[b + 1]`` of ``bary``, ``omega``. Scratch: C (12, t), acc (3, t),
+    index and expo (t,)."""
+    for b in range(start.shape[0] - 1):
+        count = 0
+        for j in range(F.shape[0]):
+            if band_of[j] == b:
+                expo[count] = _scaled_corners(E, d, F[j, 0], F[j, 1], F[j, 2], C, count)
+                index[count] = j
+                count += 1
+        for c in range(3):
+            for jj in range(count):
+                acc[c, jj] = 0.0
+        _band_quadrature(C, acc, bary, omega, start[b], start[b + 1], count)
+        for jj in range(count):
+            for c in range(3):
+                w[index[jj], c] = math.ldexp(acc[c, jj], -expo[jj])
 
 
 @njit(**_JIT)
 def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary,
-               omega, E, d, U, theta, sin_t, normal, w, row):
+               omega, E, d, U, theta, sin_t, normal, w, band_of, C, acc, index, expo, row):
     """Mean value coordinates of the point (px, py, pz) into ``row`` (m,). Scratch:
     E, U (m, 3), d (m,) per vertex; theta, sin_t (e,), normal (e, 3) per edge; w (t, 3) per
-    triangle corner."""
+    triangle corner; band_of, index, expo (t,), C (12, t), acc (3, t) for the quadrature
+    (:func:`_far_weights`)."""
     d_min = _distances_and_directions(px, py, pz, V, E, d, U)
     for v in range(row.shape[0]):
         row[v] = 0.0
@@ -291,11 +321,10 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
     for j in range(F.shape[0]):
         i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
         # A triangle that looks small (it cannot hold the point): the Gauss rule, as the
-        # reference does, which computes the closed form too and then overwrites it.
-        band = _far_band(E, d, i0, i1, i2, bounds)
-        if band >= 0:
-            w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, d, i0, i1, i2, bary, omega,
-                                                              start[band], start[band + 1])
+        # reference does, which computes the closed form too and then overwrites it. Those
+        # triangles are integrated after this loop, all of a band together (vectorised).
+        band_of[j] = _far_band(E, d, i0, i1, i2, bounds)
+        if band_of[j] >= 0:
             continue
         e0, e1, e2 = tri_edges[j, 0], tri_edges[j, 1], tri_edges[j, 2]   # edge opposite corner i
         th0, th1, th2 = theta[e0], theta[e1], theta[e2]
@@ -324,6 +353,7 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
                                           i0, i1, i2, normal, e0, e1, e2,
                                           tri_sign[j, 0], tri_sign[j, 1], tri_sign[j, 2])
         w[j, 0], w[j, 1], w[j, 2] = w0, w1, w2
+    _far_weights(E, d, F, band_of, start, bary, omega, C, acc, index, expo, w)
 
     # Sum per cage vertex in triangle order, as the reference's sparse product does, then
     # normalise.
@@ -419,10 +449,15 @@ def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bounds, start, 
         sin_t = np.empty(n_edges)
         normal = np.empty((n_edges, 3))
         w = np.empty((t, 3))
+        band_of = np.empty(t, dtype=np.int64)
+        index = np.empty(t, dtype=np.int64)
+        expo = np.empty(t, dtype=np.int64)
+        C = np.empty((12, t))
+        acc = np.empty((3, t))
         for p in range(k * n // workers, (k + 1) * n // workers):
             _one_point(P[p, 0], P[p, 1], P[p, 2], V, F, F_flat, edges, tri_edges, tri_sign,
                        vertex_tol, bounds, start, bary, omega, E, d, U, theta, sin_t, normal,
-                       w, W[p])
+                       w, band_of, C, acc, index, expo, W[p])
 
 
 def collapsed_gauss_rule(order):

@@ -4,9 +4,9 @@ The fast path computes the reference's formulas in the reference's order (the C 
 asin differs in the last bit), so the two agree to 1e-12
 (max abs difference of the weights) everywhere the reference's own rounding does not get
 magnified: on every course cage, at the hard points (on and near vertices, edges
-and faces, in a face's plane outside it, inside, outside, up to 20 cage diagonals away),
+and faces, in a face's plane outside it, inside, outside, up to 50 cage diagonals away),
 at hypothesis-generated points, and on random convex cages. Farther away (100 to 1e6
-cage sizes, where every triangle is integrated by the same Gauss rule) the weights grow
+cage sizes, where every triangle is integrated by the same Gauss rule, of order 4) the weights grow
 like the distance, and the check is 1e-12 of the largest weight.
 """
 from __future__ import annotations
@@ -75,7 +75,7 @@ def hard_points(V, F, seed=0, faces=48):
         points[f"{e:g} from edges"] = np.vstack([mid + e * s * N, mid - e * s * N, mid + e * s * across,
                                                  mid - e * s * across, mid - e * s * unit(N + across)])
         points[f"{e:g} from vertices"] = V + e * s * unit(rng.normal(size=V.shape))
-    for r in (0.5, 1, 2, 5, 20):
+    for r in (0.5, 1, 2, 5, 20, 50):                # every band of FAR_ORDERS
         points[f"{r:g} diagonals away"] = V.mean(0) + r * s * unit(rng.normal(size=(100, 3)))
     return points
 
