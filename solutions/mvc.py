@@ -41,12 +41,26 @@ ON_VERTEX_EPS = 1e-12
 FAR_RATIO = 0.5
 #: The Gauss rule's order (order x order nodes) by the same ratio, longest edge / nearest
 #: corner's distance: a triangle takes the order of the first bound its ratio is below.
-#: The smaller the triangle looks, the smoother its integrand and the fewer nodes it needs;
-#: each order is the lowest whose error, just below its bound, is at the rounding floor
-#: (that of order 12). Measured on 300 random triangles per bound against Ju et al.'s
-#: closed form in 60-digit arithmetic (relative error of the three weights, median / max):
-#: see far_triangle_weights.
-FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (0.4, 9), (FAR_RATIO, 10))
+#: The smaller the triangle looks, the smoother its integrand and the fewer nodes it needs:
+#: each order is the lowest whose error just below its bound is at the rounding floor
+#: (that of orders 10 and 12). Order 8 is skipped: numpy's Gauss-Legendre nodes give its
+#: rule a first moment 2.2e-16 off 1/3, about twice the others' median error at any ratio.
+#: Measured on 300 random triangles per ratio against Ju et al.'s closed form in 60-digit
+#: arithmetic (mpmath); relative error max|w - exact| / max|exact|, median / 99th percentile,
+#: this table then the former fixed order 10:
+#:   ratio 0.5 (order 10)  4.2e-16 / 3.6e-15    4.2e-16 / 3.8e-15
+#:   ratio 0.4 (order 9)   4.3e-16 / 2.3e-15    4.6e-16 / 2.9e-15
+#:   ratio 0.25 (order 9)  4.2e-16 / 2.4e-15    4.5e-16 / 2.0e-15
+#:   ratio 0.15 (order 7)  3.4e-16 / 2.6e-15    4.9e-16 / 2.8e-15
+#:   ratio 0.1 (order 6)   2.9e-16 / 4.0e-15    4.3e-16 / 2.1e-15
+#:   ratio 0.02 (order 5)  3.3e-16 / 2.8e-15    4.4e-16 / 3.0e-15
+#:   ratio 0.01 (order 4)  4.5e-16 / 4.9e-15    4.5e-16 / 3.3e-15
+#:   ratio 1e-6 (order 4)  4.2e-16 / 6.9e-15    4.9e-16 / 5.9e-15
+#: (1e-3, 1e-4, 1e-5 alike). One order less is worse just below each bound: 3 to 100 times
+#: in the median (order 6 at 0.15: 1.5e-15, order 4 at 0.02: 7.0e-15, order 5 at 0.1:
+#: 4.7e-14), and order 9 at 0.5 in the tail (99th percentile 3.4e-15 and 7.1e-15 in two
+#: samples, order 12 2.1e-15 and 4.2e-15).
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.4, 9), (FAR_RATIO, 10))
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -214,9 +228,10 @@ def far_triangle_weights(E):
     plane, keeps fewer still far away (3 digits per decade, chapter 1).
     Outside the cage the cancellation between the triangles of a closed surface magnifies
     what is lost by the distance over the cage's size, one more digit per decade. Seen
-    from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact to
-    rounding for a longest edge below FAR_RATIO times the nearest corner's distance, at any
-    distance (chapter 1 measures it beside the closed forms).
+    from far away, the triangle is a smooth integrand and a Gauss rule is exact to rounding
+    for a longest edge below FAR_RATIO times the nearest corner's distance, at any distance
+    (chapter 1 measures it beside the closed forms), with fewer nodes the smaller the
+    triangle looks: the order comes from FAR_ORDERS (:func:`far_band`), 10 down to 4.
 
     ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
     (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors

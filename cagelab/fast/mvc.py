@@ -8,7 +8,8 @@ thresholds and the same order of special cases:
 2. on a cage triangle (``|det| <= IN_PLANE_EPS`` and ``pi - h < ON_TRIANGLE_EPS``):
    that triangle's barycentric coordinates, nothing from the others;
 3. everywhere else: per triangle, a Gauss rule if it looks small (longest edge below
-   ``FAR_RATIO`` times its nearest corner's distance), else the numerically stable form
+   ``FAR_RATIO`` times its nearest corner's distance; its order by that ratio from
+   ``FAR_ORDERS``), else the numerically stable form
    of Ju et al.'s weights, where a triangle whose plane holds the point (``|det| <=
    IN_PLANE_EPS``) contributes nothing; summed per cage vertex and normalised.
 
@@ -42,10 +43,14 @@ The quadrature adds its nodes in the reference's order. ``sin theta`` comes from
 ``l = |a - b|``, ``k = |a + b|`` that give ``theta``, as in the reference:
 ``2 l k / (l^2 + k^2)``, accurate near pi.
 
-The time goes to the Gauss rule (100 nodes a triangle) of the triangles that look small,
-which are all of them from far away and about half of them from the ant's vertices inside
-its cage, then to the edges (two ``sqrt`` and the C library's ``atan2``), the vertices and
-the closed form of the near triangles: see ``benchmarks/bench_mvc.py``.
+The triangles that look small (all of them from far away, 58% of the pairs from the
+ant's vertices inside its cage, at ratios 0.15 to 0.5: orders 9 and 10) are integrated
+after the closed forms, band by band of FAR_ORDERS, all of a band's triangles together:
+the loop over them is the innermost, and LLVM vectorises it (:func:`_band_quadrature`),
+while each triangle adds its own nodes in the reference's order: about ten times cheaper
+per node than one triangle at a time. The rest of the time goes to the edges (two
+``sqrt`` and the C library's ``atan2``), the vertices and the closed form of the near
+triangles: see ``benchmarks/bench_mvc.py``.
 
 Memory: the output (n, m) and, per thread, scratch of O(m + t) numbers. The threads
 (``prange``) share the points out; every point is computed by the same operations
@@ -82,7 +87,7 @@ SMALL_ANGLE_SUM = 0.1
 #: of FAR_ORDERS its ratio longest edge / nearest distance is below (fewer nodes for the
 #: triangles that look smaller, whose integrand is smoother).
 FAR_RATIO = 0.5
-FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.35, 8), (0.4, 9), (FAR_RATIO, 10))
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.4, 9), (FAR_RATIO, 10))
 
 #: Options of every compiled function: machine code cached on disk; no fast-math (it would
 #: reorder and fuse operations and break the equality with the reference); the numpy error
@@ -259,9 +264,11 @@ def _band_quadrature(C, acc, bary, omega, first, stop, count):
     C (12, t) (:func:`_scaled_corners`), ``X_q = sum_k b_{q,k} E_k`` the point to the node.
 
     The loop over the triangles is the inner one: its iterations are independent, so LLVM
-    vectorises it (4 triangles at a time with AVX2, about 10 times faster than one triangle
-    at a time), while each triangle still adds its nodes one after the other in the
-    reference's order, with the reference's operations: the bits are the reference's."""
+    vectorises it (4 triangles at a time in 256-bit registers, without fusing a multiply
+    and an add), while each triangle still adds its nodes one after the other in the
+    reference's order, with the reference's operations: the bits are the reference's.
+    (Measured alone on 120 triangles, 100 nodes: 1.1 ns per node and triangle, against
+    10.9 ns with the loop over the nodes inside, one triangle at a time.)"""
     for k in range(first, stop):
         b0, b1, b2, om = bary[k, 0], bary[k, 1], bary[k, 2], omega[k]
         for jj in range(count):

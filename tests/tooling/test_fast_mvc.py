@@ -6,8 +6,8 @@ asin differs in the last bit), so the two agree to 1e-12
 magnified: on every course cage, at the hard points (on and near vertices, edges
 and faces, in a face's plane outside it, inside, outside, up to 50 cage diagonals away),
 at hypothesis-generated points, and on random convex cages. Farther away (100 to 1e6
-cage sizes, where every triangle is integrated by the same Gauss rule, of order 4) the weights grow
-like the distance, and the check is 1e-12 of the largest weight.
+cage sizes, where every triangle is integrated by the same Gauss rule, of order 4) the
+weights grow like the distance, and the check is 1e-12 of the largest weight.
 """
 from __future__ import annotations
 
