@@ -36,12 +36,33 @@ ON_TRIANGLE_EPS = 1e-12
 IN_PLANE_EPS = 1e-15
 ON_VERTEX_EPS = 1e-12
 #: The far field: a triangle whose longest edge is below FAR_RATIO times the distance to
-#: its nearest corner (seen under less than about 30 degrees) is integrated with a
-#: FAR_ORDER x FAR_ORDER Gauss rule instead of the closed form (see _mvc_chunk). The test
-#: is geometric on purpose: far away the closed form is too inaccurate to tell, from its
-#: own weights, where it is inaccurate.
+#: its nearest corner (seen under less than about 30 degrees) is integrated with a Gauss
+#: rule instead of the closed form (see _mvc_chunk). The test is geometric on purpose: far
+#: away the closed form is too inaccurate to tell, from its own weights, where it is
+#: inaccurate.
 FAR_RATIO = 0.5
-FAR_ORDER = 10
+#: The Gauss rule's order (order x order nodes) by the same ratio, longest edge / nearest
+#: corner's distance: a triangle takes the order of the first bound its ratio is below.
+#: The smaller the triangle looks, the smoother its integrand and the fewer nodes it needs:
+#: each order is the lowest whose error just below its bound is at the rounding floor
+#: (that of orders 10 and 12). Order 8 is skipped: numpy's Gauss-Legendre nodes give its
+#: rule a first moment 2.2e-16 off 1/3, about twice the others' median error at any ratio.
+#: Measured on 300 random triangles per ratio against Ju et al.'s closed form in 60-digit
+#: arithmetic (mpmath); relative error max|w - exact| / max|exact|, median / 99th percentile,
+#: this table then the former fixed order 10:
+#:   ratio 0.5 (order 10)  4.2e-16 / 3.6e-15    4.2e-16 / 3.8e-15
+#:   ratio 0.4 (order 9)   4.3e-16 / 2.3e-15    4.6e-16 / 2.9e-15
+#:   ratio 0.25 (order 9)  4.2e-16 / 2.4e-15    4.5e-16 / 2.0e-15
+#:   ratio 0.15 (order 7)  3.4e-16 / 2.6e-15    4.9e-16 / 2.8e-15
+#:   ratio 0.1 (order 6)   2.9e-16 / 4.0e-15    4.3e-16 / 2.1e-15
+#:   ratio 0.02 (order 5)  3.3e-16 / 2.8e-15    4.4e-16 / 3.0e-15
+#:   ratio 0.01 (order 4)  4.5e-16 / 4.9e-15    4.5e-16 / 3.3e-15
+#:   ratio 1e-6 (order 4)  4.2e-16 / 6.9e-15    4.9e-16 / 5.9e-15
+#: (1e-3, 1e-4, 1e-5 alike). One order less is worse just below each bound: 3 to 100 times
+#: in the median (order 6 at 0.15: 1.5e-15, order 4 at 0.02: 7.0e-15, order 5 at 0.1:
+#: 4.7e-14), and order 9 at 0.5 in the tail (99th percentile 3.4e-15 and 7.1e-15 in two
+#: samples, order 12 2.1e-15 and 4.2e-15).
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.4, 9), (FAR_RATIO, 10))
 
 #: Point-triangle pairs processed at once: bounds the temporary memory (about 200 bytes
 #: a pair) whatever the number of points.
@@ -156,7 +177,7 @@ def _collapsed_gauss_rule(order):
     return np.stack([1 - s, s * (1 - t), s * t], axis=1), weights
 
 
-FAR_RULE = _collapsed_gauss_rule(FAR_ORDER)
+FAR_RULES = tuple(_collapsed_gauss_rule(order) for _, order in FAR_ORDERS)
 
 
 def far_triangle_weights(E):
@@ -170,9 +191,10 @@ def far_triangle_weights(E):
     plane, keeps fewer still far away (3 digits per decade, chapter 1).
     Outside the cage the cancellation between the triangles of a closed surface magnifies
     what is lost by the distance over the cage's size, one more digit per decade. Seen
-    from far away, the triangle is a smooth integrand and a fixed Gauss rule is exact to
-    rounding for a longest edge below FAR_RATIO times the nearest corner's distance, at any
-    distance (chapter 1 measures it beside the closed forms).
+    from far away, the triangle is a smooth integrand and a Gauss rule is exact to rounding
+    for a longest edge below FAR_RATIO times the nearest corner's distance, at any distance
+    (chapter 1 measures it beside the closed forms), with fewer nodes the smaller the
+    triangle looks: the order comes from FAR_ORDERS (:func:`far_band`), 10 down to 4.
 
     ``w_i = 2 * integral over the flat triangle of Gamma_i(x) (x - eta) . n / |x - eta|^4 dA``
     (the solid angle of dA is ``(x - eta) . n dA / |x - eta|^3``); with the corners' vectors
@@ -195,16 +217,39 @@ def far_triangle_weights(E):
     # so the cage stays closed and its triangles' weights cancel as they should. (Dividing
     # by the distance itself would round each triangle's corners differently, and that gap
     # between the triangles costs digits in proportion to the squared distance.)
-    _, scale = np.frexp(_norm(E).min(axis=-1))                # (k,) exponents
+    nearest = _norm(E).min(axis=-1)                           # (k,)
+    band = far_band(_norm(E[:, NEXT] - E[:, PREV]).max(axis=-1), nearest)
+    _, scale = np.frexp(nearest)                              # (k,) exponents
     E = np.ldexp(E, -scale[:, None, None])
+    w = np.zeros((len(E), 3))
+    # Each band of triangles with its own rule: the closer the triangle, the more nodes.
+    for b, rule in enumerate(FAR_RULES):
+        rows = np.flatnonzero(band == b)
+        w[rows] = _gauss_rule_weights(E[rows], rule)
+    return np.ldexp(w, -scale[:, None])
+
+
+def far_band(longest_edge, nearest):
+    """Index in FAR_ORDERS of the first bound that ``longest_edge / nearest`` is below (the
+    last one for a triangle that does not look small): (...), (...) -> (...) int.
+
+    Compared as ``longest_edge < bound * nearest``, the form of the far-field test."""
+    bounds = np.array([bound for bound, _ in FAR_ORDERS])
+    band = (longest_edge[..., None] >= bounds * nearest[..., None]).sum(axis=-1)
+    return np.minimum(band, len(FAR_ORDERS) - 1)
+
+
+def _gauss_rule_weights(E, rule):
+    """``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` for corners E (k, 3, 3) (already scaled)
+    and a rule (barycentric nodes (q, 3), weights (q,)): (k, 3)."""
     N = np.cross(E[:, 1] - E[:, 0], E[:, 2] - E[:, 0])       # (k, 3)
     w = np.zeros((len(E), 3))
     # One node at a time: the temporaries are (k, 3), not (k, q, 3).
-    for b, omega in zip(*FAR_RULE):
+    for b, omega in zip(*rule):
         X = b[0] * E[:, 0] + b[1] * E[:, 1] + b[2] * E[:, 2]  # (k, 3) node - eta
         r2 = np.einsum("kx,kx->k", X, X)
         w += (omega * np.einsum("kx,kx->k", X, N) / (r2 * r2))[:, None] * b
-    return np.ldexp(w, -scale[:, None])
+    return w
 
 
 # Exercise 1.3 (2 points): the weights of a point lying on the triangle

@@ -8,7 +8,8 @@ thresholds and the same order of special cases:
 2. on a cage triangle (``|det| <= IN_PLANE_EPS`` and ``pi - h < ON_TRIANGLE_EPS``):
    that triangle's barycentric coordinates, nothing from the others;
 3. everywhere else: per triangle, a Gauss rule if it looks small (longest edge below
-   ``FAR_RATIO`` times its nearest corner's distance), else the numerically stable form
+   ``FAR_RATIO`` times its nearest corner's distance; its order by that ratio from
+   ``FAR_ORDERS``), else the numerically stable form
    of Ju et al.'s weights, where a triangle whose plane holds the point (``|det| <=
    IN_PLANE_EPS``) contributes nothing; summed per cage vertex and normalised.
 
@@ -42,10 +43,14 @@ The quadrature adds its nodes in the reference's order. ``sin theta`` comes from
 ``l = |a - b|``, ``k = |a + b|`` that give ``theta``, as in the reference:
 ``2 l k / (l^2 + k^2)``, accurate near pi.
 
-The time goes to the Gauss rule (100 nodes a triangle) of the triangles that look small,
-which are all of them from far away and about half of them from the ant's vertices inside
-its cage, then to the edges (two ``sqrt`` and the C library's ``atan2``), the vertices and
-the closed form of the near triangles: see ``benchmarks/bench_mvc.py``.
+The triangles that look small (all of them from far away, 58% of the pairs from the
+ant's vertices inside its cage, at ratios 0.15 to 0.5: orders 9 and 10) are integrated
+after the closed forms, band by band of FAR_ORDERS, all of a band's triangles together:
+the loop over them is the innermost, and LLVM vectorises it (:func:`_band_quadrature`),
+while each triangle adds its own nodes in the reference's order: about ten times cheaper
+per node than one triangle at a time. The rest of the time goes to the edges (two
+``sqrt`` and the C library's ``atan2``), the vertices and the closed form of the near
+triangles: see ``benchmarks/bench_mvc.py``.
 
 Memory: the output (n, m) and, per thread, scratch of O(m + t) numbers. The threads
 (``prange``) share the points out; every point is computed by the same operations
@@ -65,7 +70,7 @@ from cagelab.fast.threads import numba_threads
 from cagelab.geometry.validate import as_cage, as_points, cage_scale
 
 __all__ = ["mean_value_coordinates_fast", "cage_edges", "collapsed_gauss_rule",
-           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDER"]
+           "ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDERS"]
 
 #: The reference's thresholds, repeated here (cagelab does not import solutions/);
 #: ``tests/tooling/test_fast_mvc.py`` checks that they are the same as in ``solutions/mvc.py``.
@@ -77,10 +82,12 @@ ON_VERTEX_EPS = 1e-12
 SMALL_ANGLE_SUM = 0.1
 
 #: The reference's far field: a triangle whose longest edge is below FAR_RATIO times its
-#: nearest corner's distance is integrated by a FAR_ORDER x FAR_ORDER Gauss rule
-#: (:func:`_far_triangle_weights`) instead of the closed form, whatever the point.
+#: nearest corner's distance is integrated by a Gauss rule (:func:`_far_weights`)
+#: instead of the closed form, whatever the point; its order is that of the first bound
+#: of FAR_ORDERS its ratio longest edge / nearest distance is below (fewer nodes for the
+#: triangles that look smaller, whose integrand is smoother).
 FAR_RATIO = 0.5
-FAR_ORDER = 10
+FAR_ORDERS = ((0.01, 4), (0.02, 5), (0.1, 6), (0.15, 7), (0.4, 9), (FAR_RATIO, 10))
 
 #: Options of every compiled function: machine code cached on disk; no fast-math (it would
 #: reorder and fuse operations and break the equality with the reference); the numpy error
@@ -215,56 +222,96 @@ def _closed_form_weights(U, d, th0, th1, th2, st0, st1, st2, det, h, i0, i1, i2,
 
 
 @njit(**_JIT)
-def _is_far(E, d, i0, i1, i2):
-    """The reference's test for a small-looking triangle: longest edge (from the corner
-    vectors E, as the reference subtracts them) below FAR_RATIO times the nearest
-    corner's distance."""
+def _far_band(E, d, i0, i1, i2, bounds):
+    """The reference's test for a small-looking triangle and its band (far_band): -1 unless
+    the longest edge (from the corner vectors E, as the reference subtracts them) is below
+    FAR_RATIO times the nearest corner's distance, else the first b with the longest edge
+    below ``bounds[b]`` (FAR_ORDERS' bounds, the last one FAR_RATIO) times that distance."""
     l0 = math.sqrt(((E[i1, 0] - E[i2, 0]) ** 2 + (E[i1, 2] - E[i2, 2]) ** 2) + (E[i1, 1] - E[i2, 1]) ** 2)
     l1 = math.sqrt(((E[i2, 0] - E[i0, 0]) ** 2 + (E[i2, 2] - E[i0, 2]) ** 2) + (E[i2, 1] - E[i0, 1]) ** 2)
     l2 = math.sqrt(((E[i0, 0] - E[i1, 0]) ** 2 + (E[i0, 2] - E[i1, 2]) ** 2) + (E[i0, 1] - E[i1, 1]) ** 2)
-    return max(l0, l1, l2) < FAR_RATIO * min(d[i0], d[i1], d[i2])
+    longest, nearest = max(l0, l1, l2), min(d[i0], d[i1], d[i2])
+    if not longest < FAR_RATIO * nearest:
+        return -1
+    for b in range(bounds.shape[0]):
+        if longest < bounds[b] * nearest:
+            return b
+    return bounds.shape[0] - 1
 
 
 @njit(**_JIT)
-def _far_triangle_weights(E, d, i0, i1, i2, bary, omega):
-    """The weights of one triangle by quadrature (solutions/mvc.py, far_triangle_weights):
-    ``w_i = sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the nodes ``X_q = sum_k b_{q,k}
-    E_k`` (the point to the node), with ``N = (E_1 - E_0) x (E_2 - E_0)``. Seen from far
-    away the triangle is a smooth integrand, and the rule is exact to rounding where the
-    closed form loses two (Ju et al.'s formula as written) to three (the reference's
-    rewrite) digits per decade of distance, as chapter 1 measures.
-
-    As in the reference, the corners are first scaled by the power of two that brings the
-    nearest one to [1/2, 1) (exact, so neighbouring triangles keep sharing their corners,
-    and no power of the distance overflows), and the nodes are added in the reference's
-    order. Returns (w0, w1, w2)."""
+def _scaled_corners(E, d, i0, i1, i2, C, jj):
+    """Column ``jj`` of C (12, t): a small-looking triangle's corners ``E_k`` (x0, y0, z0,
+    x1, ..., z2) and ``N = (E_1 - E_0) x (E_2 - E_0)`` (nx, ny, nz), all scaled, as in the
+    reference's far_triangle_weights, by the power of two that brings the nearest corner to
+    [1/2, 1) (exact, so neighbouring triangles keep sharing their corners, and no power of
+    the distance overflows). Returns the exponent e (the weights scale back by 2^-e)."""
     _, e = math.frexp(min(d[i0], d[i1], d[i2]))
-    x0, y0, z0 = math.ldexp(E[i0, 0], -e), math.ldexp(E[i0, 1], -e), math.ldexp(E[i0, 2], -e)
-    x1, y1, z1 = math.ldexp(E[i1, 0], -e), math.ldexp(E[i1, 1], -e), math.ldexp(E[i1, 2], -e)
-    x2, y2, z2 = math.ldexp(E[i2, 0], -e), math.ldexp(E[i2, 1], -e), math.ldexp(E[i2, 2], -e)
-    ax, ay, az = x1 - x0, y1 - y0, z1 - z0
-    bx, by, bz = x2 - x0, y2 - y0, z2 - z0
-    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-    w0 = w1 = w2 = 0.0
-    for k in range(omega.shape[0]):
-        b0, b1, b2 = bary[k, 0], bary[k, 1], bary[k, 2]
-        x = b0 * x0 + b1 * x1 + b2 * x2
-        y = b0 * y0 + b1 * y1 + b2 * y2
-        z = b0 * z0 + b1 * z1 + b2 * z2
-        r2 = (x * x + z * z) + y * y                          # np.einsum's order (_dot)
-        kernel = omega[k] * ((x * nx + z * nz) + y * ny) / (r2 * r2)
-        w0 += kernel * b0
-        w1 += kernel * b1
-        w2 += kernel * b2
-    return math.ldexp(w0, -e), math.ldexp(w1, -e), math.ldexp(w2, -e)
+    for c in range(3):
+        C[c, jj] = math.ldexp(E[i0, c], -e)
+        C[3 + c, jj] = math.ldexp(E[i1, c], -e)
+        C[6 + c, jj] = math.ldexp(E[i2, c], -e)
+    ax, ay, az = C[3, jj] - C[0, jj], C[4, jj] - C[1, jj], C[5, jj] - C[2, jj]
+    bx, by, bz = C[6, jj] - C[0, jj], C[7, jj] - C[1, jj], C[8, jj] - C[2, jj]
+    C[9, jj], C[10, jj], C[11, jj] = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return e
 
 
 @njit(**_JIT)
-def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol, bary, omega,
-               E, d, U, theta, sin_t, normal, w, row):
+def _band_quadrature(C, acc, bary, omega, first, stop, count):
+    """Add to ``acc[:, jj]`` (3, t) ``sum_q omega_q b_{q,i} (X_q . N) / |X_q|^4`` over the
+    nodes ``first:stop`` of ``bary`` (q, 3), ``omega`` (q,), for the ``count`` triangles of
+    C (12, t) (:func:`_scaled_corners`), ``X_q = sum_k b_{q,k} E_k`` the point to the node.
+
+    The loop over the triangles is the inner one: its iterations are independent, so LLVM
+    vectorises it (4 triangles at a time in 256-bit registers, without fusing a multiply
+    and an add), while each triangle still adds its nodes one after the other in the
+    reference's order, with the reference's operations: the bits are the reference's.
+    (Measured alone on 120 triangles, 100 nodes: 1.1 ns per node and triangle, against
+    10.9 ns with the loop over the nodes inside, one triangle at a time.)"""
+    for k in range(first, stop):
+        b0, b1, b2, om = bary[k, 0], bary[k, 1], bary[k, 2], omega[k]
+        for jj in range(count):
+            x = b0 * C[0, jj] + b1 * C[3, jj] + b2 * C[6, jj]
+            y = b0 * C[1, jj] + b1 * C[4, jj] + b2 * C[7, jj]
+            z = b0 * C[2, jj] + b1 * C[5, jj] + b2 * C[8, jj]
+            r2 = (x * x + z * z) + y * y                      # np.einsum's order (_dot)
+            kernel = om * ((x * C[9, jj] + z * C[11, jj]) + y * C[10, jj]) / (r2 * r2)
+            acc[0, jj] += kernel * b0
+            acc[1, jj] += kernel * b1
+            acc[2, jj] += kernel * b2
+
+
+@njit(**_JIT)
+def _far_weights(E, d, F, band_of, start, bary, omega, C, acc, index, expo, w):
+    """The weights ``w[j]`` (t, 3) of the small-looking triangles by quadrature
+    (solutions/mvc.py, far_triangle_weights), band by band: ``band_of[j]`` (t,) is the
+    triangle's band (:func:`_far_band`, -1 for the others), and band b's rule is the nodes
+    ``start[b]:start[b + 1]`` of ``bary``, ``omega``. Scratch: C (12, t), acc (3, t),
+    index and expo (t,)."""
+    for b in range(start.shape[0] - 1):
+        count = 0
+        for j in range(F.shape[0]):
+            if band_of[j] == b:
+                expo[count] = _scaled_corners(E, d, F[j, 0], F[j, 1], F[j, 2], C, count)
+                index[count] = j
+                count += 1
+        for c in range(3):
+            for jj in range(count):
+                acc[c, jj] = 0.0
+        _band_quadrature(C, acc, bary, omega, start[b], start[b + 1], count)
+        for jj in range(count):
+            for c in range(3):
+                w[index[jj], c] = math.ldexp(acc[c, jj], -expo[jj])
+
+
+@njit(**_JIT)
+def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary,
+               omega, E, d, U, theta, sin_t, normal, w, band_of, C, acc, index, expo, row):
     """Mean value coordinates of the point (px, py, pz) into ``row`` (m,). Scratch:
     E, U (m, 3), d (m,) per vertex; theta, sin_t (e,), normal (e, 3) per edge; w (t, 3) per
-    triangle corner."""
+    triangle corner; band_of, index, expo (t,), C (12, t), acc (3, t) for the quadrature
+    (:func:`_far_weights`)."""
     d_min = _distances_and_directions(px, py, pz, V, E, d, U)
     for v in range(row.shape[0]):
         row[v] = 0.0
@@ -281,9 +328,10 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
     for j in range(F.shape[0]):
         i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
         # A triangle that looks small (it cannot hold the point): the Gauss rule, as the
-        # reference does, which computes the closed form too and then overwrites it.
-        if _is_far(E, d, i0, i1, i2):
-            w[j, 0], w[j, 1], w[j, 2] = _far_triangle_weights(E, d, i0, i1, i2, bary, omega)
+        # reference does, which computes the closed form too and then overwrites it. Those
+        # triangles are integrated after this loop, all of a band together (vectorised).
+        band_of[j] = _far_band(E, d, i0, i1, i2, bounds)
+        if band_of[j] >= 0:
             continue
         e0, e1, e2 = tri_edges[j, 0], tri_edges[j, 1], tri_edges[j, 2]   # edge opposite corner i
         th0, th1, th2 = theta[e0], theta[e1], theta[e2]
@@ -312,6 +360,7 @@ def _one_point(px, py, pz, V, F, F_flat, edges, tri_edges, tri_sign, vertex_tol,
                                           i0, i1, i2, normal, e0, e1, e2,
                                           tri_sign[j, 0], tri_sign[j, 1], tri_sign[j, 2])
         w[j, 0], w[j, 1], w[j, 2] = w0, w1, w2
+    _far_weights(E, d, F, band_of, start, bary, omega, C, acc, index, expo, w)
 
     # Sum per cage vertex in triangle order, as the reference's sparse product does, then
     # normalise.
@@ -392,7 +441,8 @@ def _pairwise_sum(a):
 
 
 @njit(parallel=True, **_JIT)
-def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega, workers, W):
+def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary, omega,
+                workers, W):
     """Fill W (n, m) with the coordinates of the points P (n, 3). Each of the ``workers``
     threads takes a contiguous share of the points and allocates its scratch once; it
     writes only its points' rows, so the threads never write to the same memory."""
@@ -406,9 +456,15 @@ def _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega, wo
         sin_t = np.empty(n_edges)
         normal = np.empty((n_edges, 3))
         w = np.empty((t, 3))
+        band_of = np.empty(t, dtype=np.int64)
+        index = np.empty(t, dtype=np.int64)
+        expo = np.empty(t, dtype=np.int64)
+        C = np.empty((12, t))
+        acc = np.empty((3, t))
         for p in range(k * n // workers, (k + 1) * n // workers):
             _one_point(P[p, 0], P[p, 1], P[p, 2], V, F, F_flat, edges, tri_edges, tri_sign,
-                       vertex_tol, bary, omega, E, d, U, theta, sin_t, normal, w, W[p])
+                       vertex_tol, bounds, start, bary, omega, E, d, U, theta, sin_t, normal,
+                       w, band_of, C, acc, index, expo, W[p])
 
 
 def collapsed_gauss_rule(order):
@@ -422,7 +478,17 @@ def collapsed_gauss_rule(order):
     return np.ascontiguousarray(np.stack([1 - s, s * (1 - t), s * t], axis=1)), weights
 
 
-FAR_RULE = collapsed_gauss_rule(FAR_ORDER)
+FAR_RULES = tuple(collapsed_gauss_rule(order) for _, order in FAR_ORDERS)
+
+
+def packed_far_rules():
+    """FAR_ORDERS and FAR_RULES as the kernel takes them: bounds (b,), ``start`` (b + 1,)
+    such that band b's nodes are rows ``start[b]:start[b + 1]`` of the concatenated
+    barycentric nodes (q, 3) and weights (q,)."""
+    bounds = np.array([bound for bound, _ in FAR_ORDERS])
+    start = np.cumsum([0] + [len(omega) for _, omega in FAR_RULES]).astype(np.int64)
+    bary = np.ascontiguousarray(np.concatenate([nodes for nodes, _ in FAR_RULES]))
+    return bounds, start, bary, np.concatenate([omega for _, omega in FAR_RULES])
 
 
 def cage_edges(F):
@@ -481,9 +547,9 @@ def mean_value_coordinates_fast(P, V, F, threads=None):
     V, F = as_cage(V, F, require_outward=False)
     edges, tri_edges, tri_sign = cage_edges(F)
     vertex_tol = ON_VERTEX_EPS * cage_scale(V)
-    bary, omega = FAR_RULE
+    bounds, start, bary, omega = packed_far_rules()
     W = np.empty((len(P), len(V)))
     with numba_threads(threads) as threads:
-        _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bary, omega,
-                    min(threads, len(P)), W)
+        _mvc_kernel(P, V, F, edges, tri_edges, tri_sign, vertex_tol, bounds, start, bary,
+                    omega, min(threads, len(P)), W)
     return W

@@ -4,10 +4,10 @@ The fast path computes the reference's formulas in the reference's order (the C 
 asin differs in the last bit), so the two agree to 1e-12
 (max abs difference of the weights) everywhere the reference's own rounding does not get
 magnified: on every course cage, at the hard points (on and near vertices, edges
-and faces, in a face's plane outside it, inside, outside, up to 20 cage diagonals away),
+and faces, in a face's plane outside it, inside, outside, up to 50 cage diagonals away),
 at hypothesis-generated points, and on random convex cages. Farther away (100 to 1e6
-cage sizes, where every triangle is integrated by the same Gauss rule) the weights grow
-like the distance, and the check is 1e-12 of the largest weight.
+cage sizes, where every triangle is integrated by the same Gauss rule, of order 4) the
+weights grow like the distance, and the check is 1e-12 of the largest weight.
 """
 from __future__ import annotations
 
@@ -75,16 +75,18 @@ def hard_points(V, F, seed=0, faces=48):
         points[f"{e:g} from edges"] = np.vstack([mid + e * s * N, mid - e * s * N, mid + e * s * across,
                                                  mid - e * s * across, mid - e * s * unit(N + across)])
         points[f"{e:g} from vertices"] = V + e * s * unit(rng.normal(size=V.shape))
-    for r in (0.5, 1, 2, 5, 20):
+    for r in (0.5, 1, 2, 5, 20, 50):                # every band of FAR_ORDERS
         points[f"{r:g} diagonals away"] = V.mean(0) + r * s * unit(rng.normal(size=(100, 3)))
     return points
 
 
 def test_constants_and_quadrature_rule_are_the_reference(ref):
-    for name in ("ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDER"):
+    for name in ("ON_TRIANGLE_EPS", "IN_PLANE_EPS", "ON_VERTEX_EPS", "FAR_RATIO", "FAR_ORDERS"):
         assert getattr(fast_mvc, name) == getattr(ref, name), name
-    for mine, theirs in zip(fast_mvc.FAR_RULE, ref.FAR_RULE):
-        np.testing.assert_array_equal(mine, theirs)
+    assert len(fast_mvc.FAR_RULES) == len(ref.FAR_RULES) == len(ref.FAR_ORDERS)
+    for mine, theirs in zip(fast_mvc.FAR_RULES, ref.FAR_RULES):
+        for mine_part, their_part in zip(mine, theirs):
+            np.testing.assert_array_equal(mine_part, their_part)
 
 
 @pytest.mark.parametrize("name", list(CAGES))
