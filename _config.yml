@@ -6,6 +6,11 @@ author: The cagelab course authors
 copyright: "2026"
 logo: ""
 
+# The bibliography of the course (sphinxcontrib-bibtex): cite with {cite:p}`key` or
+# {cite:t}`key` in a notebook's Markdown; chapters/bibliography.md lists every entry.
+bibtex_bibfiles:
+  - references.bib
+
 # Only the book pages are built: the pages listed in _toc.yml, nothing else of the repository.
 only_build_toc_files: true
 exclude_patterns:
@@ -52,6 +57,7 @@ html:
   use_multitoc_numbering: true
   home_page_in_navbar: true
   extra_footer: ""
+  favicon: _static/favicon.svg   # a favicon of our own (else browsers ask for /favicon.ico: 404)
   baseurl: ""
   comments:
     hypothesis: false
@@ -82,8 +88,16 @@ sphinx:
   # The extension's module name has hyphens (`sphinx_mathjax_offline` does not import).
   extra_extensions:
     - sphinx-mathjax-offline
+    # ours: drops Thebe's CDN scripts (Jupyter Book always loads sphinx_thebe) and any other
+    # remote script from the pages, and links each chapter to its lecture deck
+    - cagelab.book.sphinx_offline
   config:
     intersphinx_mapping: {}
     html_show_copyright: true
     nb_merge_streams: true
     nb_render_markdown_format: gfm   # Markdown outputs (the exercise table) with tables
+    # No require.js or widget manager from a CDN, even if a page kept widget state (the book's
+    # kernels draw text progress bars: cagelab.book.build, cagelab.book.text_progress).
+    nb_ipywidgets_js: {}
+    bibtex_reference_style: author_year
+    bibtex_default_style: plain

@@ -8,3 +8,4 @@ chapters:
   - file: chapters/03_pmvc
   - file: chapters/04_green
   - file: chapters/05_vhm
+  - file: chapters/bibliography

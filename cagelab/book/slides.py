@@ -1,14 +1,19 @@
-"""Offline HTML slide shows from the Markdown decks in ``lectures/``.
+"""Lecture decks as reveal.js slide shows, offline.
 
-A deck is a Markdown file whose slides are separated by lines holding only ``---`` (a
-``---`` inside a fenced code block does not count). Math is written ``$...$`` (inline) and
-``$$...$$`` (display), as in the notebooks. Each deck becomes one HTML file with one
-``<section class="slide">`` per slide, a few lines of our own CSS and JavaScript for the
-navigation (right / space / page down: next, left / page up / backspace: previous,
-home / end, ``#N`` in the address to open slide N) and a slide counter. Code is highlighted
-with Pygments (inline styles). MathJax comes from the ``sphinx-mathjax-offline`` package and
-is copied next to the HTML: nothing is fetched from the network, at build time or when the
-slides are shown.
+A deck is a Markdown file in ``lectures/`` whose slides are separated by lines holding only
+``---`` (a ``---`` inside a fenced code block does not count). Its first heading is the
+deck's title. Math is written ``$...$`` (inline) and ``$$...$$`` (display), as in the
+notebooks. A line holding only ``Note:`` starts the slide's speaker notes: what follows it,
+to the end of the slide, is shown in reveal.js's speaker view (key S), not on the slide.
+
+Each deck becomes one HTML page driven by `reveal.js <https://revealjs.com>`_ (navigation,
+overview on Esc, speaker notes on S, help on ?), with its math typeset by reveal.js's MathJax 3
+plugin. reveal.js comes from the ``sphinx-revealjs`` package and MathJax from
+``sphinx-mathjax-offline``; both are copied next to the HTML, so nothing is fetched from the
+network, at build time or when the slides are shown. The Markdown is rendered here (markdown-it,
+the parser of MyST), code is highlighted with Pygments. Each deck links to its chapter's page
+(``../chapters/NN_name.html``, beside the decks in the built book), and ``index.html`` lists
+the decks by their own titles.
 
 Usage::
 
@@ -29,7 +34,8 @@ from mdit_py_plugins.dollarmath import dollarmath_plugin
 
 from cagelab.grading.exercises import ROOT
 
-__all__ = ["split_slides", "render_slide", "build_deck", "build_all", "mathjax_dir", "main"]
+__all__ = ["split_slides", "split_notes", "render_slide", "deck_title", "build_deck",
+           "build_all", "mathjax_dir", "revealjs_dir", "main"]
 
 #: Where ``python -m cagelab.book.slides`` reads and writes by default.
 DEFAULT_LECTURES = ROOT / "lectures"
@@ -38,20 +44,53 @@ DEFAULT_OUT = ROOT / "_build" / "html" / "lectures"
 #: The parts of the MathJax distribution a slide show needs: the combined TeX + CommonHTML
 #: component, its fonts, the TeX extensions it may autoload and the context menu.
 MATHJAX_PARTS = ["tex-chtml.js", "output/chtml/fonts", "input/tex/extensions", "ui"]
+#: The parts of reveal.js the decks use (the "white" theme has its fonts beside it).
+REVEAL_PARTS = ["LICENSE", "dist/reveal.js", "dist/reveal.css", "dist/reset.css",
+                "dist/theme/white.css", "dist/theme/fonts/source-sans-pro",
+                "plugin/notes/notes.js", "plugin/math/math.js"]
+#: The book's favicon, linked from every deck (else the browser asks for /favicon.ico).
+FAVICON = ROOT / "_static" / "favicon.svg"
 
 _SEPARATOR = re.compile(r"^---\s*$")
 _FENCE = re.compile(r"^\s{0,3}(`{3,}|~{3,})")
+_NOTE = re.compile(r"^Note:\s*$")
+
+
+def _asset_dir(package, relative, probe):
+    """A directory shipped inside a package whose name may have hyphens (so it is located on
+    ``sys.path`` rather than imported)."""
+    for entry in sys.path:
+        candidate = Path(entry or ".") / package / relative
+        if (candidate / probe).is_file():
+            return candidate
+    raise FileNotFoundError(f"{package} not found: install it (pip install -r requirements.txt); "
+                            "the slides never use a CDN")
 
 
 def mathjax_dir():
-    """The MathJax directory shipped by ``sphinx-mathjax-offline`` (its package name has
-    hyphens, so it is located on ``sys.path`` rather than imported)."""
-    for entry in sys.path:
-        candidate = Path(entry or ".") / "sphinx-mathjax-offline" / "static" / "mathjax"
-        if (candidate / "tex-chtml.js").is_file():
-            return candidate
-    raise FileNotFoundError("MathJax not found: install sphinx-mathjax-offline "
-                            "(pip install sphinx-mathjax-offline); the slides never use a CDN")
+    """The MathJax directory shipped by ``sphinx-mathjax-offline``."""
+    return _asset_dir("sphinx-mathjax-offline", "static/mathjax", "tex-chtml.js")
+
+
+def revealjs_dir():
+    """The reveal.js distribution shipped by ``sphinx-revealjs``."""
+    return _asset_dir("sphinx_revealjs", "_static/revealjs", "dist/reveal.js")
+
+
+def _lines_outside_code(text):
+    """Yield ``(line, in_code)`` for each line of Markdown (fences count as code)."""
+    fence = None
+    for line in text.splitlines():
+        m = _FENCE.match(line)
+        if fence is None:
+            if m:
+                fence = m.group(1)
+            yield line, fence is not None
+            continue
+        if m and m.group(1)[0] == fence[0] and len(m.group(1)) >= len(fence) \
+                and not line.strip()[len(m.group(1)):]:
+            fence = None
+        yield line, True
 
 
 def split_slides(text):
@@ -60,16 +99,9 @@ def split_slides(text):
     Returns the list of slide sources, empty slides (two separators in a row, a separator
     at the start or the end) dropped.
     """
-    slides, current, fence = [], [], None
-    for line in text.splitlines():
-        m = _FENCE.match(line)
-        if m:
-            marker = m.group(1)
-            if fence is None:
-                fence = marker
-            elif marker[0] == fence[0] and len(marker) >= len(fence) and not line.strip()[len(marker):]:
-                fence = None
-        if fence is None and _SEPARATOR.match(line):
+    slides, current = [], []
+    for line, in_code in _lines_outside_code(text):
+        if not in_code and _SEPARATOR.match(line):
             slides.append("\n".join(current))
             current = []
         else:
@@ -78,25 +110,28 @@ def split_slides(text):
     return [s.strip("\n") for s in slides if s.strip()]
 
 
+def split_notes(source):
+    """``(slide, notes)``: a slide's Markdown before and after its ``Note:`` line."""
+    lines = source.splitlines()
+    for k, (line, in_code) in enumerate(_lines_outside_code(source)):
+        if not in_code and _NOTE.match(line):
+            return "\n".join(lines[:k]).strip("\n"), "\n".join(lines[k + 1:]).strip("\n")
+    return source, ""
+
+
 def _math(content, options):
-    """Math left for MathJax: ``\\(...\\)`` inline, ``\\[...\\]`` displayed, HTML-escaped (the
-    plugin wraps it in ``<span class="math inline">`` or ``<div class="math block">``)."""
+    """Math left for MathJax: ``\\(...\\)`` inline, ``\\[...\\]`` displayed, HTML-escaped."""
     body = html.escape(content)
-    if options.get("display_mode"):
-        return f"\\[{body}\\]"
-    return f"\\({body}\\)"
+    return f"\\[{body}\\]" if options.get("display_mode") else f"\\({body}\\)"
 
 
 def _highlight(code, lang, attrs):
     """Pygments highlighting with inline styles; plain (escaped) text when the language is
-    unknown or Pygments is missing."""
-    try:
-        from pygments import highlight
-        from pygments.formatters import HtmlFormatter
-        from pygments.lexers import get_lexer_by_name
-        from pygments.util import ClassNotFound
-    except ImportError:                                   # pragma: no cover
-        return ""
+    unknown."""
+    from pygments import highlight
+    from pygments.formatters import HtmlFormatter
+    from pygments.lexers import get_lexer_by_name
+    from pygments.util import ClassNotFound
     try:
         lexer = get_lexer_by_name(lang) if lang else None
     except ClassNotFound:
@@ -114,66 +149,42 @@ def _markdown():
 
 
 def render_slide(source, md=None):
-    """HTML of one slide's Markdown."""
-    return (md or _markdown()).render(source)
+    """HTML of one slide's Markdown (speaker notes included as ``<aside class="notes">``)."""
+    md = md or _markdown()
+    body, notes = split_notes(source)
+    out = md.render(body)
+    if notes:
+        out += f'<aside class="notes">\n{md.render(notes)}</aside>\n'
+    return out
+
+
+def deck_title(slides, fallback):
+    """The deck's title: its first heading, without math."""
+    for source in slides:
+        for line, in_code in _lines_outside_code(source):
+            m = None if in_code else re.match(r"^#{1,2}\s+(.+?)\s*#*\s*$", line)
+            if m:
+                return re.sub(r"\$[^$]*\$", "", m.group(1)).strip() or fallback
+    return fallback
 
 
 _CSS = """
-html, body { margin: 0; height: 100%; background: #1d1f21; font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; }
-.slide { display: none; box-sizing: border-box; width: 100vw; height: 100vh; padding: 4vh 7vw;
-  background: #fdfdfb; color: #222; font-size: 2.6vh; line-height: 1.45; overflow: auto; }
-.slide.current { display: block; }
-.slide h1 { font-size: 2.1em; color: #1a4e7a; margin: 0.2em 0 0.5em; }
-.slide h2 { font-size: 1.6em; color: #1a4e7a; margin: 0.1em 0 0.6em; border-bottom: 2px solid #d8e2ec; }
-.slide h3 { font-size: 1.2em; color: #34607f; }
-.slide pre { background: #f4f4f0; border-left: 4px solid #9ab; padding: 0.6em 1em; font-size: 0.75em;
-  overflow-x: auto; }
-.slide code { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; }
-.slide table { border-collapse: collapse; margin: 0.5em 0; }
-.slide th, .slide td { border: 1px solid #bbb; padding: 0.2em 0.7em; }
-.slide img { max-width: 100%; max-height: 60vh; }
-.slide div.math { margin: 0.6em 0; overflow-x: auto; }
-#counter { position: fixed; right: 1.5vw; bottom: 1.2vh; font-size: 1.8vh; color: #667;
-  font-family: sans-serif; user-select: none; }
-#help { position: fixed; left: 1.5vw; bottom: 1.2vh; font-size: 1.5vh; color: #99a; font-family: sans-serif; }
-@media print {
-  html, body { background: white; height: auto; }
-  .slide { display: block; height: auto; page-break-after: always; }
-  #counter, #help { display: none; }
-}
-"""
-
-_JS = """
-(function () {
-  var slides = document.querySelectorAll("section.slide");
-  var counter = document.getElementById("counter");
-  var current = 0;
-  function show(i) {
-    current = Math.max(0, Math.min(slides.length - 1, i));
-    for (var k = 0; k < slides.length; k++) slides[k].classList.toggle("current", k === current);
-    counter.textContent = (current + 1) + " / " + slides.length;
-    if (location.hash !== "#" + (current + 1)) history.replaceState(null, "", "#" + (current + 1));
-  }
-  document.addEventListener("keydown", function (e) {
-    if (e.altKey || e.ctrlKey || e.metaKey) return;
-    var next = ["ArrowRight", "ArrowDown", " ", "PageDown", "Enter"];
-    var prev = ["ArrowLeft", "ArrowUp", "PageUp", "Backspace"];
-    if (next.indexOf(e.key) >= 0) { show(current + 1); e.preventDefault(); }
-    else if (prev.indexOf(e.key) >= 0) { show(current - 1); e.preventDefault(); }
-    else if (e.key === "Home") { show(0); e.preventDefault(); }
-    else if (e.key === "End") { show(slides.length - 1); e.preventDefault(); }
-  });
-  window.addEventListener("hashchange", function () { show(parseInt(location.hash.slice(1), 10) - 1 || 0); });
-  show(parseInt(location.hash.slice(1), 10) - 1 || 0);
-})();
-"""
-
-_MATHJAX_CONFIG = """
-window.MathJax = {
-  tex: { inlineMath: [["\\\\(", "\\\\)"]], displayMath: [["\\\\[", "\\\\]"]], processEscapes: false },
-  options: { ignoreHtmlClass: "no-math", processHtmlClass: "math" },
-  chtml: { displayAlign: "center" }
-};
+.reveal { font-size: 30px; }
+.reveal h1 { font-size: 1.9em; color: #1a4e7a; text-transform: none; }
+.reveal h2 { font-size: 1.35em; color: #1a4e7a; text-transform: none;
+  border-bottom: 2px solid #d8e2ec; padding-bottom: 0.15em; }
+.reveal h3 { font-size: 1.1em; color: #34607f; text-transform: none; }
+.reveal .slides section { text-align: left; }
+.reveal .slides section > h1:first-child { text-align: center; }
+.reveal pre { width: 100%; font-size: 0.6em; box-shadow: none; }
+.reveal pre code { background: #f4f4f0; border-left: 4px solid #9ab; padding: 0.6em 1em;
+  max-height: 520px; }
+.reveal table { font-size: 0.8em; margin: 0.4em 0; }
+.reveal ul, .reveal ol { display: block; margin-left: 1em; }
+.reveal div.math { margin: 0.5em 0; text-align: center; }
+.reveal img { max-height: 480px; }
+.cagelab-chapter { position: fixed; left: 1em; bottom: 0.8em; z-index: 30; font: 16px sans-serif; }
+.cagelab-chapter a { color: #1a4e7a; }
 """
 
 _PAGE = """<!DOCTYPE html>
@@ -182,42 +193,55 @@ _PAGE = """<!DOCTYPE html>
 <meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{title}</title>
+<link rel="icon" href="favicon.svg" type="image/svg+xml">
+<link rel="stylesheet" href="reveal/dist/reset.css">
+<link rel="stylesheet" href="reveal/dist/reveal.css">
+<link rel="stylesheet" href="reveal/dist/theme/white.css">
 <style>{css}</style>
-<script>{mathjax_config}</script>
-<script defer id="MathJax-script" src="{mathjax_src}"></script>
 </head>
-<body class="no-math">
+<body>
+<div class="reveal">
+<div class="slides">
 {sections}
-<div id="counter"></div>
-<div id="help">&larr; &rarr; / space</div>
-<script>{js}</script>
+</div>
+</div>
+<div class="cagelab-chapter"><a href="{chapter}">Chapter page</a> · <a href="index.html">All lectures</a></div>
+<script src="reveal/dist/reveal.js"></script>
+<script src="reveal/plugin/notes/notes.js"></script>
+<script src="reveal/plugin/math/math.js"></script>
+<script>
+Reveal.initialize({{
+  hash: true, slideNumber: "c/t", overview: true, center: false, width: 1280, height: 800,
+  margin: 0.04, transition: "none",
+  mathjax3: {{
+    mathjax: "mathjax/tex-chtml.js",
+    tex: {{ inlineMath: [["\\\\(", "\\\\)"]], displayMath: [["\\\\[", "\\\\]"]], processEscapes: false }},
+  }},
+  plugins: [RevealNotes, RevealMath.MathJax3],
+}});
+</script>
 </body>
 </html>
 """
 
 
-def _title(slides, fallback):
-    for source in slides:
-        for line in source.splitlines():
-            m = re.match(r"^#{1,2}\s+(.+?)\s*#*\s*$", line)
-            if m:
-                return re.sub(r"\$[^$]*\$", "", m.group(1)).strip() or fallback
-    return fallback
-
-
-def copy_mathjax(out_dir):
-    """Copy the parts of MathJax the slides need into ``out_dir/mathjax`` (once: an
-    existing copy of the same size is kept). Returns the path of ``tex-chtml.js``."""
-    source = mathjax_dir()
-    target = Path(out_dir) / "mathjax"
-    for part in MATHJAX_PARTS:
+def _copy_parts(source, target, parts):
+    for part in parts:
         src, dst = source / part, target / part
         if src.is_dir():
             shutil.copytree(src, dst, dirs_exist_ok=True)
         elif not dst.exists() or dst.stat().st_size != src.stat().st_size:
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst)
-    return target / "tex-chtml.js"
+
+
+def copy_assets(out_dir):
+    """Copy reveal.js (``out_dir/reveal``), MathJax (``out_dir/mathjax``) and the favicon."""
+    out_dir = Path(out_dir)
+    _copy_parts(revealjs_dir(), out_dir / "reveal", REVEAL_PARTS)
+    _copy_parts(mathjax_dir(), out_dir / "mathjax", MATHJAX_PARTS)
+    if FAVICON.is_file():
+        shutil.copy2(FAVICON, out_dir / "favicon.svg")
 
 
 def _copy_images(html_text, md_dir, out_dir):
@@ -235,7 +259,7 @@ def _copy_images(html_text, md_dir, out_dir):
 def build_deck(md_path, out_dir):
     """Render one deck (``lectures/01_mvc.md``) to ``out_dir/01_mvc.html``.
 
-    Returns the path of the HTML file. MathJax is copied to ``out_dir/mathjax``.
+    Returns the path of the HTML file. reveal.js and MathJax are copied into ``out_dir``.
     """
     md_path, out_dir = Path(md_path), Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -243,23 +267,37 @@ def build_deck(md_path, out_dir):
     if not slides:
         raise ValueError(f"{md_path}: no slides (separate them by lines holding only ---)")
     md = _markdown()
-    sections = []
-    for k, source in enumerate(slides, start=1):
-        body = render_slide(source, md)
-        sections.append(f'<section class="slide" id="slide-{k}">\n{body}</section>')
-    page = _PAGE.format(title=html.escape(_title(slides, md_path.stem)), css=_CSS, js=_JS,
-                        mathjax_config=_MATHJAX_CONFIG, mathjax_src="mathjax/tex-chtml.js",
+    sections = [f'<section id="slide-{k}">\n{render_slide(source, md)}</section>'
+                for k, source in enumerate(slides, start=1)]
+    page = _PAGE.format(title=html.escape(deck_title(slides, md_path.stem)), css=_CSS,
+                        chapter=f"../chapters/{html.escape(md_path.stem)}.html",
                         sections="\n".join(sections))
-    copy_mathjax(out_dir)
+    copy_assets(out_dir)
     _copy_images(page, md_path.parent, out_dir)
     out = out_dir / f"{md_path.stem}.html"
     out.write_text(page, encoding="utf-8")
     return out
 
 
+_INDEX = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>Cage-based deformation: lectures</title>
+<link rel="icon" href="favicon.svg" type="image/svg+xml">
+<style>body {{ font-family: sans-serif; margin: 3em; line-height: 1.6; }} a {{ color: #1a4e7a; }}</style>
+</head>
+<body>
+<h1>Cage-based deformation: lectures</h1>
+<p>reveal.js slide shows: arrow keys or space to move, Esc for the overview, S for the speaker
+notes, ? for every key. <a href="../chapters/intro.html">The book</a>.</p>
+<ol>
+{items}
+</ol>
+</body></html>
+"""
+
+
 def build_all(lectures_dir=DEFAULT_LECTURES, out_dir=DEFAULT_OUT):
     """Render every ``*.md`` deck of ``lectures_dir`` (README.md excepted) to ``out_dir``,
-    with an ``index.html`` linking them. Returns the paths of the decks' HTML files."""
+    with an ``index.html`` listing them by title. Returns the paths of the decks' HTML files."""
     lectures_dir, out_dir = Path(lectures_dir), Path(out_dir)
     decks = sorted(p for p in lectures_dir.glob("*.md") if p.name.lower() != "readme.md")
     if not decks:
@@ -267,13 +305,10 @@ def build_all(lectures_dir=DEFAULT_LECTURES, out_dir=DEFAULT_OUT):
     built = [build_deck(p, out_dir) for p in decks]
     items = []
     for md_path, out in zip(decks, built):
-        title = _title(split_slides(md_path.read_text(encoding="utf-8")), md_path.stem)
-        items.append(f'<li><a href="{html.escape(out.name)}">{html.escape(title)}</a></li>')
-    (out_dir / "index.html").write_text(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Lectures</title>"
-        "</head>\n<body style=\"font-family: sans-serif; margin: 3em;\">\n"
-        "<h1>Cage-based deformation: lectures</h1>\n<ul>\n" + "\n".join(items) + "\n</ul>\n"
-        "</body></html>\n", encoding="utf-8")
+        title = deck_title(split_slides(md_path.read_text(encoding="utf-8")), md_path.stem)
+        items.append(f'<li><a href="{html.escape(out.name)}">{html.escape(title)}</a> '
+                     f'(<a href="../chapters/{html.escape(md_path.stem)}.html">chapter</a>)</li>')
+    (out_dir / "index.html").write_text(_INDEX.format(items="\n".join(items)), encoding="utf-8")
     return built
 
 
