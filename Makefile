@@ -1,6 +1,8 @@
 # The course's two commands (see README.md):
-#   make book   execute every chapter and build the HTML book (and the lecture slides)
-#   make test   run the autograder's tests, the tests of the tooling, and every notebook (nbval)
+#   make book   execute every chapter and build the HTML book and the lecture slides
+#               (skipped when _build/html was built from the same sources; FORCE=1 rebuilds)
+#   make test   run the autograder's tests, the tests of the tooling (among them the browser
+#               test, which builds the book if it is not fresh), and every notebook (nbval)
 # Each installs what it needs into .venv on first use, from the pinned requirements.txt.
 
 PYTHON ?= python3
@@ -22,8 +24,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest --nbval-lax -p no:cacheprovider chapters/
 
 book: $(STAMP)
-	$(BIN)/jupyter-book build --all .
-	$(BIN)/cagelab slides
+	$(BIN)/python -m cagelab.book.build $(if $(FORCE),--force)
 
 check: $(STAMP)
 	$(BIN)/cagelab check

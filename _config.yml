@@ -93,6 +93,8 @@ sphinx:
     - cagelab.book.sphinx_offline
   config:
     intersphinx_mapping: {}
+    html_context:
+      default_mode: light   # else the theme logs "Got invalid theme mode" (a console error)
     html_show_copyright: true
     nb_merge_streams: true
     nb_render_markdown_format: gfm   # Markdown outputs (the exercise table) with tables

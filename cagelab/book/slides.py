@@ -175,7 +175,7 @@ _CSS = """
   border-bottom: 2px solid #d8e2ec; padding-bottom: 0.15em; }
 .reveal h3 { font-size: 1.1em; color: #34607f; text-transform: none; }
 .reveal .slides section { text-align: left; }
-.reveal .slides section > h1:first-child { text-align: center; }
+.reveal .slides section.cagelab-title { text-align: center; padding-top: 220px; }
 .reveal pre { width: 100%; font-size: 0.6em; box-shadow: none; }
 .reveal pre code { background: #f4f4f0; border-left: 4px solid #9ab; padding: 0.6em 1em;
   max-height: 520px; }
@@ -267,8 +267,9 @@ def build_deck(md_path, out_dir):
     if not slides:
         raise ValueError(f"{md_path}: no slides (separate them by lines holding only ---)")
     md = _markdown()
-    sections = [f'<section id="slide-{k}">\n{render_slide(source, md)}</section>'
-                for k, source in enumerate(slides, start=1)]
+    title_class = ' class="cagelab-title"'
+    sections = [f'<section id="slide-{k}"{title_class if k == 1 else ""}>\n'
+                f'{render_slide(source, md)}</section>' for k, source in enumerate(slides, start=1)]
     page = _PAGE.format(title=html.escape(deck_title(slides, md_path.stem)), css=_CSS,
                         chapter=f"../chapters/{html.escape(md_path.stem)}.html",
                         sections="\n".join(sections))

@@ -1,5 +1,6 @@
-"""The offline slide builder (cagelab.book.slides): one section per slide, math left for a local
-MathJax, nothing fetched from the network."""
+"""The lecture decks (cagelab.book.slides): one reveal.js section per slide, speaker notes,
+math left for the local MathJax, reveal.js and MathJax copied beside the HTML, links between
+each deck and its chapter, and nothing fetched from the network."""
 from __future__ import annotations
 
 import re
@@ -13,6 +14,10 @@ DECK = """# A title
 
 First slide, inline math $a_i + b^2 < c$.
 
+Note:
+
+What to say on the first slide.
+
 ---
 
 ## Display
@@ -25,8 +30,9 @@ $$\\lambda_i(\\eta) = \\frac{w_i}{\\sum_j w_j}$$
 
 ```python
 x = 1
-# the next line is not a separator
+# the next lines are neither a separator nor notes
 ---
+Note:
 ```
 
 ---
@@ -36,32 +42,44 @@ x = 1
 
 
 def _sections(text):
-    return re.findall(r'<section class="slide" id="slide-(\d+)">', text)
+    return re.findall(r'<section id="slide-(\d+)"[^>]*>', text)
 
 
-def _script_sources(text):
-    return re.findall(r'<script\b[^>]*\bsrc\s*=\s*["\']([^"\']+)["\']', text, flags=re.I)
+def _sources(text):
+    return re.findall(r'<(?:script|link|img)\b[^>]*\b(?:src|href)\s*=\s*["\']([^"\']+)["\']', text,
+                      flags=re.I)
 
 
 @pytest.fixture
 def built(tmp_path):
-    md = tmp_path / "deck.md"
+    md = tmp_path / "04_deck.md"
     md.write_text(DECK, encoding="utf-8")
     out = slides.build_deck(md, tmp_path / "out")
     return out, out.read_text(encoding="utf-8")
 
 
-def test_split_ignores_separators_in_code():
+def test_split_ignores_separators_and_notes_in_code():
     parts = slides.split_slides(DECK)
     assert len(parts) == 4, parts
     assert "---" in parts[2] and "x = 1" in parts[2]
+    assert slides.split_notes(parts[2]) == (parts[2], "")
+    body, notes = slides.split_notes(parts[0])
+    assert "inline math" in body and notes == "What to say on the first slide."
 
 
-def test_one_section_per_slide(built):
+def test_one_section_per_slide_and_title(built):
     out, text = built
-    assert out.name == "deck.html"
+    assert out.name == "04_deck.html"
     assert _sections(text) == ["1", "2", "3", "4"]
     assert "<title>A title</title>" in text
+
+
+def test_speaker_notes_are_asides(built):
+    _, text = built
+    notes = re.findall(r'<aside class="notes">(.*?)</aside>', text, flags=re.S)
+    assert len(notes) == 1 and "What to say" in notes[0]
+    first = re.search(r'<section id="slide-1"[^>]*>(.*?)</section>', text, flags=re.S).group(1)
+    assert "What to say" not in first.split('<aside class="notes">')[0]
 
 
 def test_math_is_kept_for_mathjax(built):
@@ -69,6 +87,7 @@ def test_math_is_kept_for_mathjax(built):
     assert r"\(a_i + b^2 &lt; c\)" in text            # inline, escaped HTML, TeX untouched
     assert r"\[\lambda_i(\eta) = \frac{w_i}{\sum_j w_j}\]" in text
     assert "<em>" not in text                          # underscores not read as emphasis
+    assert "RevealMath.MathJax3" in text and 'mathjax: "mathjax/tex-chtml.js"' in text
 
 
 def test_code_is_preformatted(built):
@@ -77,33 +96,42 @@ def test_code_is_preformatted(built):
     assert code and "x" in code.group(1) and "---" in code.group(1)
 
 
-def test_mathjax_is_local(built):
+def test_reveal_and_mathjax_are_local(built):
     out, text = built
-    sources = _script_sources(text)
-    assert "mathjax/tex-chtml.js" in sources
-    assert (out.parent / "mathjax" / "tex-chtml.js").is_file()
+    sources = _sources(text)
+    for local in ("reveal/dist/reveal.js", "reveal/dist/reveal.css", "reveal/plugin/notes/notes.js",
+                  "reveal/plugin/math/math.js", "mathjax/tex-chtml.js"):
+        assert (out.parent / local).is_file(), local
+    assert "reveal/dist/reveal.js" in sources
     assert any((out.parent / "mathjax" / "output" / "chtml" / "fonts").rglob("*.woff"))
+    assert any((out.parent / "reveal" / "dist" / "theme" / "fonts").rglob("*.woff"))
     assert not [s for s in sources if re.match(r"^(https?:)?//", s)], sources
-    assert not re.search(r"""(?:src|href)\s*=\s*["'](?:https?:)?//""", text, flags=re.I)
+    assert "RevealNotes" in text
 
 
-def test_navigation_and_counter(built):
+def test_deck_links_to_its_chapter(built):
     _, text = built
-    assert 'id="counter"' in text
-    for key in ("ArrowRight", "ArrowLeft", '" "'):
-        assert key in text
+    assert 'href="../chapters/04_deck.html"' in text and 'href="index.html"' in text
 
 
-def test_course_deck_builds(tmp_path):
+def test_course_decks_build(tmp_path):
     decks = sorted((ROOT / "lectures").glob("*.md"))
     assert decks, "no deck in lectures/"
     built = slides.build_all(ROOT / "lectures", tmp_path)
-    assert (tmp_path / "index.html").is_file()
+    index = (tmp_path / "index.html").read_text(encoding="utf-8")
+    titles = []
     for md, out in zip(decks, built):
         text = out.read_text(encoding="utf-8")
-        assert len(_sections(text)) == len(slides.split_slides(md.read_text(encoding="utf-8"))) > 5
-        assert not [s for s in _script_sources(text) if re.match(r"^(https?:)?//", s)]
+        parts = slides.split_slides(md.read_text(encoding="utf-8"))
+        assert len(_sections(text)) == len(parts) > 5
+        assert '<aside class="notes">' in text, f"{md.name}: no speaker notes"
+        assert not [s for s in _sources(text) if re.match(r"^(https?:)?//", s)]
         assert r"\(" in text or r"\[" in text
+        assert (ROOT / "chapters" / f"{md.stem}.ipynb").is_file(), f"{md.name}: no chapter"
+        title = slides.deck_title(parts, md.stem)
+        assert f">{title}</a>" in index
+        titles.append(title)
+    assert len(set(titles)) == len(titles), f"decks share a title: {titles}"
 
 
 def test_command_line(tmp_path, capsys):
