@@ -93,6 +93,10 @@ sphinx:
     - cagelab.book.sphinx_offline
   config:
     intersphinx_mapping: {}
+    # /favicon.ico at the root, for the pages without a <link rel="icon"> (the redirecting
+    # index.html): the same icon as _static/favicon.svg
+    html_extra_path:
+      - _extra
     html_context:
       default_mode: light   # else the theme logs "Got invalid theme mode" (a console error)
     html_show_copyright: true

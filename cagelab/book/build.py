@@ -24,7 +24,7 @@ from cagelab.book import slides, text_progress
 from cagelab.grading.exercises import ROOT
 
 #: What the built book depends on, as globs relative to the course root.
-SOURCES = ["_config.yml", "_toc.yml", "references.bib", "requirements.txt", "_static/*",
+SOURCES = ["_config.yml", "_toc.yml", "references.bib", "requirements.txt", "_static/*", "_extra/*",
            "chapters/*.ipynb", "chapters/*.md", "lectures/*", "solutions/*.py",
            "exercises/*.py", "cagelab/**/*.py", "cagelab/data/*"]
 STAMP = ".cagelab-build"
