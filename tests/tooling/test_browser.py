@@ -35,12 +35,7 @@ WIDTH, HEIGHT = 1280, 900
 #: Defects already filed in issue 12 on pages whose notebooks are being edited elsewhere:
 #: the page's test is an expected failure (not strict) while the listed checks find them, and
 #: fails as usual on any other check. Remove an entry once its page is mended.
-KNOWN = {
-    "chapters/01_mvc.html": {"width": "code cells wider than the column (issue 12)",
-                             "math": "a display formula inside a list item (issue 12)"},
-    "chapters/02_harmonic.html": {"width": "code cells and the timing table wider than the column (issue 12)"},
-    "chapters/03_pmvc.html": {"width": "code cells wider than the column (issue 12)"},
-}
+KNOWN: dict[str, dict[str, str]] = {}
 
 
 def _first(paths):
