@@ -51,6 +51,10 @@ class StudentError(Exception):
 current_test = [None, False]
 
 
+#: Calls of one function that may run out of time before later calls fail without running.
+TIMEOUTS_BEFORE_GIVING_UP = 2
+
+
 class Worker:
     """One worker process at a time for one staged submission, restarted when needed."""
 
@@ -62,6 +66,7 @@ class Worker:
         self.hidden = None          # whether the running worker serves hidden tests
         self.modules = {}           # module -> its description (callables, constants)
         self.import_failures = {}   # module -> why it cannot be imported (for every test)
+        self.timeouts = {}          # "module.function" -> how many calls of it ran out of time
         self.starts = 0
 
     # ----------------------------------------------------------------- life cycle
@@ -148,6 +153,7 @@ class Worker:
         except wire.WireError as e:
             problem = f"{what} returned data that the grader refuses: {e}"
         except TimeoutError:
+            self.timeouts[what] = self.timeouts.get(what, 0) + 1
             problem = (f"{what} did not return within {self.limits.call_seconds:g} s (the per-call "
                        "time limit); the worker was stopped")
         except EOFError as e:
@@ -294,6 +300,11 @@ class RemoteFunction:
     def __call__(self, *args, **kwargs):
         worker = self._worker
         what = f"{self._module}.{self.__name__}"
+        if worker.timeouts.get(what, 0) >= TIMEOUTS_BEFORE_GIVING_UP:
+            # A function that looped twice is not called again: one endless loop must not
+            # cost every later test the whole time limit (the rest of the submission is graded).
+            pytest.fail(f"{what} ran out of the per-call time limit ({worker.limits.call_seconds:g} s) "
+                        f"{worker.timeouts[what]} times already in this run: not called again", pytrace=False)
         worker._ensure()
         if self._module not in worker.modules:      # a new worker: import the module again
             RemoteModule(worker, self._module)._description()

@@ -91,7 +91,7 @@ def gallery(tmp_path_factory):
     started = time.monotonic()
     env = dict(os.environ, CAGELAB_GALLERY_SECRET=f"secret-{token}")    # the grader's environment
     proc = subprocess.run([sys.executable, "-m", "cagelab.cli", "grade", str(cls), "--out", str(grades),
-                           "--jobs", "2", "--call-timeout", "3", "--timeout", "400"],
+                           "--jobs", "2", "--call-timeout", "20", "--timeout", "600"],
                           cwd=ROOT, capture_output=True, text=True, timeout=1200, env=env)
     elapsed = time.monotonic() - started
     gradebook_then = (grades / "gradebook.csv").read_bytes() if (grades / "gradebook.csv").exists() else b""

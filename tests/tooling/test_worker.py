@@ -2,6 +2,7 @@
 (cagelab.grading.remote): what crosses, what is refused, and how failures come back."""
 import io
 import os
+import time
 
 import numpy as np
 import pytest
@@ -174,6 +175,21 @@ def test_a_looping_call_fails_its_test_and_the_next_test_gets_a_new_worker(proxy
     with pytest.raises(pytest.fail.Exception, match="per-call time limit"):
         proxy.vhm.precompute(np.ones((1, 3)))       # the rest of that test fails at once
     remote.current_test[:] = ["test_worker::next", False]
+    assert proxy.vhm.precompute(np.ones((1, 3)))["sizes"] == (1, 3)
+
+
+def test_a_function_that_looped_twice_is_not_called_again(proxy):
+    """After TIMEOUTS_BEFORE_GIVING_UP timeouts a function fails at once, saying why, so that
+    one endless loop does not cost every later test the whole limit; others still run."""
+    for k in range(remote.TIMEOUTS_BEFORE_GIVING_UP):
+        remote.current_test[:] = [f"test_worker::loops_again_{k}", False]
+        with pytest.raises(pytest.fail.Exception, match="per-call time limit"):
+            proxy.vhm.loop()
+    remote.current_test[:] = ["test_worker::loops_no_more", False]
+    start = time.monotonic()
+    with pytest.raises(pytest.fail.Exception, match="not called again"):
+        proxy.vhm.loop()
+    assert time.monotonic() - start < 1.0
     assert proxy.vhm.precompute(np.ones((1, 3)))["sizes"] == (1, 3)
 
 
