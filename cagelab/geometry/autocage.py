@@ -1,12 +1,18 @@
-"""Automatic cages: offset the shape, decimate, check, and grow the offset until it works.
+"""Automatic cages: the primitives of chapter 6's "cheap algorithm", and the script that
+regenerates the cages the course ships.
 
-The "cheap algorithm" (MATH.md section 7): the iso-surface at distance ``offset`` outside the
-shape (marching cubes on a signed distance grid) encloses the shape but has thousands of
-triangles; decimation brings it down to a cage's budget but pulls it towards the shape,
-so every check runs after decimation, and a failed check means: try a larger offset.
+The algorithm itself (MATH.md section 7: offset, largest component, decimate, check, grow
+the offset) is taught in chapter 6 (``transfer.cage_problems`` and
+``transfer.automatic_cage``, exercises 6.1 and 6.2). This module keeps what the chapter
+builds on: libigl's offset surface and decimation behind plain wrappers (with the array
+layouts libigl wants), and :func:`largest_component`. :func:`automatic_cage` and
+:func:`cage_problems` remain here for the code that used them before the chapter existed;
+they call the chapter through :func:`cagelab.book.course.chapter` (the reference in the
+course's repository).
 
-Needs libigl (``pip install libigl``). Only :func:`automatic_cage` does; the cages it made
-for the course ship as OBJ files that :func:`cagelab.geometry.meshes.load_cage` reads without it.
+Needs libigl (``pip install libigl``) for :func:`offset_surface` and :func:`decimate`; the
+cages made with them ship as OBJ files that :func:`cagelab.geometry.meshes.load_cage` reads
+without it.
 
 Run ``python -m cagelab.geometry.autocage`` to regenerate ``cagelab/data/ant_cage.obj``.
 """
@@ -20,11 +26,12 @@ import numpy as np
 import scipy.sparse as sparse
 from scipy.sparse.csgraph import connected_components
 
-from cagelab.geometry.inside import mesh_intersections, self_intersections, winding_number
-from cagelab.geometry.validate import CageError, as_cage, cage_scale
+from cagelab.geometry.inside import winding_number
 
-__all__ = ["automatic_cage", "cage_problems", "largest_component"]
+__all__ = ["automatic_cage", "cage_problems", "largest_component", "offset_surface", "decimate",
+           "DEFAULT_OFFSETS"]
 
+#: Offsets tried in turn, as fractions of the shape's bounding-box diagonal.
 DEFAULT_OFFSETS = (0.05, 0.075, 0.1, 0.125, 0.15, 0.2, 0.25)
 
 
@@ -53,102 +60,68 @@ def largest_component(V, F):
     return np.asarray(V, dtype=np.float64)[used], new_index[keep]
 
 
-def cage_problems(V_cage, F_cage, V, F, tol=1e-6):
-    """Everything that keeps ``(V_cage, F_cage)`` from being a cage of the shape ``(V, F)``.
-
-    Checks: a valid closed, manifold, outward cage (:func:`cagelab.geometry.validate.as_cage`), in
-    one piece, without self-intersection, every shape vertex inside (winding number within
-    ``tol`` of 1), no shape triangle meeting a cage triangle.
+def offset_surface(V, F, distance, grid=60):
+    """The surface at ``distance`` outside the shape ``(V, F)``: marching cubes on a signed
+    distance (sign from the fast winding number) sampled on ``grid`` cells along the longest
+    side (``igl.offset_surface``).
 
     Parameters
     ----------
-    V_cage : (m, 3) float, F_cage : (t, 3) int
-        Candidate cage.
     V : (n, 3) float, F : (s, 3) int
-        The shape.
-    tol : float
-        Allowed deviation of the winding numbers from 1.
-
-    Returns
-    -------
-    problems : list of str, empty when the cage is good.
-    """
-    try:
-        V_cage, F_cage = as_cage(V_cage, F_cage)
-    except CageError as exc:
-        return [str(exc)]
-    problems = []
-    if len(largest_component(V_cage, F_cage)[1]) != len(F_cage):
-        problems.append("the cage has several connected components")
-    if pairs := self_intersections(V_cage, F_cage):
-        problems.append(f"{len(pairs)} pair(s) of cage triangles intersect, e.g. {pairs[0]}")
-    w = winding_number(V, V_cage, F_cage)
-    if (bad := np.abs(w - 1) > tol).any():
-        problems.append(f"{bad.sum()} shape vertices are not inside (winding number "
-                        f"{w[np.argmax(np.abs(w - 1))]:.3g})")
-    if pairs := mesh_intersections(V, F, V_cage, F_cage):
-        problems.append(f"{len(pairs)} shape/cage triangle pair(s) intersect")
-    return problems
-
-
-def automatic_cage(V, F, target_faces=200, offsets=DEFAULT_OFFSETS, grid=60, verbose=False):
-    """A coarse cage around the shape ``(V, F)`` by offset surface and decimation.
-
-    For each offset in turn (a fraction of the bounding-box diagonal): the offset surface
-    (``igl.offset_surface``, marching cubes on a ``grid``-cell fast-winding-number signed
-    distance), its largest component, decimated to ``target_faces`` triangles
-    (``igl.decimate``), then :func:`cage_problems`. The first cage without problems wins.
-
-    Parameters
-    ----------
-    V : array_like (n, 3)
-        Shape vertices.
-    F : array_like (s, 3) of int
-        Shape triangles (closed parts, outward, as for a winding number).
-    target_faces : int
-        Triangle budget of the cage.
-    offsets : sequence of float
-        Offsets to try, in increasing order, as fractions of the bounding-box diagonal.
+        The shape (closed parts, outward).
+    distance : float
+        Offset, in the shape's units (> 0: outside).
     grid : int
-        Grid cells along the longest side for the signed distance.
-    verbose : bool
-        Print each attempt and what failed.
 
     Returns
     -------
-    V_cage : (m, 3) float64, F_cage : (t, 3) int64
-        Outward cage with at most ``target_faces`` triangles.
-    offset : float
-        The offset (fraction of the diagonal) that worked.
-
-    Raises
-    ------
-    CageError
-        When no offset gives a valid cage; the message lists what failed for each.
+    SV : (k, 3) float64, SF : (l, 3) int64
+        Thousands of triangles, possibly in several pieces.
     """
     import igl
 
-    V = np.ascontiguousarray(V, dtype=np.float64)
-    F = np.ascontiguousarray(F, dtype=np.int64)
-    diagonal = cage_scale(V)
-    report = []
-    for offset in offsets:
-        SV, SF, *_ = igl.offset_surface(V, F, float(offset * diagonal), int(grid),
-                                        igl.SIGNED_DISTANCE_TYPE_FAST_WINDING_NUMBER)
-        SV, SF = largest_component(SV, SF)
-        # decimate wants Fortran-ordered float64 / int32 (C-ordered int64 raises TypeError)
-        U, G, *_ = igl.decimate(np.asfortranarray(SV, dtype=np.float64),
-                                np.asfortranarray(SF, dtype=np.int32), int(target_faces), False)
-        U, G = largest_component(U, G)
-        problems = cage_problems(U, G, V, F)
-        if verbose:
-            print(f"offset {offset:.3f}: {len(G)} triangles, "
-                  f"{'; '.join(problems) if problems else 'valid'}")
-        if not problems:
-            return np.ascontiguousarray(U), np.ascontiguousarray(G), float(offset)
-        report.append(f"offset {offset}: {'; '.join(problems)}")
-    raise CageError("no offset gave a valid cage:\n  " + "\n  ".join(report)
-                    + "\nTry larger offsets, a finer grid or more target faces.")
+    SV, SF, *_ = igl.offset_surface(np.ascontiguousarray(V, dtype=np.float64),
+                                    np.ascontiguousarray(F, dtype=np.int64), float(distance), int(grid),
+                                    igl.SIGNED_DISTANCE_TYPE_FAST_WINDING_NUMBER)
+    return np.asarray(SV, dtype=np.float64), np.asarray(SF, dtype=np.int64)
+
+
+def decimate(V, F, max_faces):
+    """``(V, F)`` collapsed edge by edge down to at most ``max_faces`` triangles
+    (``igl.decimate``, shortest edge first, no check of what it crosses).
+
+    Returns
+    -------
+    U : (k, 3) float64, G : (l, 3) int64
+    """
+    import igl
+
+    # decimate wants Fortran-ordered float64 / int32 (C-ordered int64 raises TypeError)
+    U, G, *_ = igl.decimate(np.asfortranarray(V, dtype=np.float64),
+                            np.asfortranarray(F, dtype=np.int32), int(max_faces), False)
+    return np.ascontiguousarray(U, dtype=np.float64), np.ascontiguousarray(G, dtype=np.int64)
+
+
+def _chapter():
+    from cagelab.book.course import chapter
+
+    return chapter("transfer")
+
+
+def cage_problems(V_cage, F_cage, V, F, tol=1e-6):
+    """Chapter 6's ``transfer.cage_problems`` (exercise 6.1): what keeps ``(V_cage, F_cage)``
+    from being a cage of ``(V, F)``, as a list of str (empty when it is one)."""
+    return _chapter().cage_problems(V_cage, F_cage, V, F, tol=tol)
+
+
+def automatic_cage(V, F, target_faces=200, offsets=DEFAULT_OFFSETS, grid=60, verbose=False):
+    """Chapter 6's ``transfer.automatic_cage`` (exercise 6.2): a coarse cage of ``(V, F)``.
+
+    Returns ``(V_cage (m, 3) float64, F_cage (t, 3) int64, offset)``; raises
+    :class:`cagelab.geometry.validate.CageError` listing what failed at each offset.
+    """
+    return _chapter().automatic_cage(V, F, target_faces=target_faces, offsets=offsets, grid=grid,
+                                     verbose=verbose)
 
 
 def main(argv=None):
