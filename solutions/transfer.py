@@ -47,7 +47,7 @@ from vhm import closest_rotation, jacobians, precompute, solve
 CHECKS = ("valid", "outward", "one component", "self-intersection", "inside", "crossing")
 
 #: How many of the source's rest vertices the fit uses at most (evenly spaced indices).
-FIT_SAMPLES = 1000
+FIT_SAMPLES = 2000
 
 
 def _shape(V, F, name="the shape"):

@@ -28,6 +28,11 @@ FORBIDDEN = {
     "green": [*_FAST],
     "vhm": ["igl.arap_precomputation", "igl.arap_solve", "igl.arap", "igl.ARAPData", "igl.fit_rotations",
             "igl.polar_svd", "igl.polar_svd3x3", "igl.polar_dec", "scipy.linalg.polar", *_FAST],
+    # cagelab.geometry.autocage's automatic_cage and cage_problems call this chapter back.
+    "transfer": ["cagelab.geometry.autocage.automatic_cage", "cagelab.geometry.autocage.cage_problems",
+                 "scipy.interpolate.RBFInterpolator", "scipy.interpolate.Rbf", "igl.arap_precomputation",
+                 "igl.arap_solve", "igl.arap", "igl.ARAPData", "igl.fit_rotations", "igl.polar_svd",
+                 "igl.polar_svd3x3", "igl.polar_dec", "scipy.linalg.polar", *_FAST],
 }
 
 
