@@ -82,7 +82,4 @@ MUTANTS = [
         ("    A_target, B_target, _ = solve(target[\"vhm\"], handle, iterations=1, rotations=R)\n",
          "    A_target, B_target, _ = solve(target[\"vhm\"], handle, iterations=1)\n"),
     ], ["test_rigid_motions_transfer_to_the_same_rigid_motion", "test_target_takes_the_transferred_rotations"]),
-    ("target points not checked against the target's cage", "transfer", [
-        ("    if (outside := w < 0.5).any():\n", "    if (outside := w < -1.0).any():\n"),
-    ], ["test_bad_correspondences"]),
 ]

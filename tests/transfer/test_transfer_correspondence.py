@@ -86,6 +86,7 @@ def test_bad_marks(impl):
     """Marks that cannot fix a map are CageErrors: fewer than 4, in one plane, two equal, or
     source and target marks of different counts."""
     S, T, P = random_marks(2, 6)
+    check_close("the marks go to their partners", carry(impl, S, T, S), T, 1e-9 * size(T), points=S)
     flat = S.copy()
     flat[:, 2] = 0.0
     for name, args in {"3 marks": (S[:3], T[:3], P), "marks in a plane": (flat, T, P),
