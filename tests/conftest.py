@@ -37,11 +37,12 @@ def course_cages():
 CAGES = course_cages()
 
 
-def each_cage(test, names=None):
-    """Run ``test(name, V, F)`` on every course cage (or those named); name the cage in a
-    failure."""
-    for name in names or CAGES:
-        V, F = CAGES[name]
+def each_cage(test, names=None, cages=None):
+    """Run ``test(name, V, F)`` on every cage of ``cages`` (default the course cages
+    ``CAGES``), or on those named; name the cage in a failure."""
+    cages = CAGES if cages is None else cages
+    for name in names or cages:
+        V, F = cages[name]
         try:
             test(name, V, F)
         except PropertyFailure as e:

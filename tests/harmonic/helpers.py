@@ -5,10 +5,11 @@ from __future__ import annotations
 import igl
 import numpy as np
 
-from cagelab.grading.checks import PropertyFailure, call, check_shape
+from cagelab.grading.checks import call, check_shape
 from cagelab.geometry.inside import winding_number
 
 from ..conftest import CAGES
+from ..conftest import each_cage as shared_each_cage
 
 OUTSIDE, INSIDE, BOUNDARY = 0, 1, 2
 SQRT3 = np.sqrt(3.0)
@@ -38,13 +39,9 @@ TEST_CAGES = _make_cages()
 
 
 def each_cage(names, test):
-    """Run ``test(name, V, F)`` for the named cages; name the cage in a failure."""
-    for name in names:
-        V, F = TEST_CAGES[name]
-        try:
-            test(name, V, F)
-        except PropertyFailure as e:
-            raise PropertyFailure(f"[{name} cage] {e}") from None
+    """Run ``test(name, V, F)`` for the named cages of ``TEST_CAGES``; name the cage in a
+    failure."""
+    shared_each_cage(test, names, cages=TEST_CAGES)
 
 
 def distances(X, V, F):

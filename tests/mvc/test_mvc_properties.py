@@ -7,9 +7,9 @@ size where lengths are compared).
 import numpy as np
 import pytest
 
-from cagelab.grading.checks import PropertyFailure, call, check_all, check_close, check_shape
+from cagelab.grading.checks import call, check_all, check_close, check_shape
 
-from ..conftest import CAGES, face_normals, inside_points, outside_points
+from ..conftest import CAGES, each_cage, face_normals, inside_points, outside_points
 from .quadrature import mvc_by_quadrature
 
 ex = pytest.mark.exercise
@@ -24,15 +24,6 @@ def mvc(impl, P, V, F):
 
 def size(V):
     return float(np.linalg.norm(V.max(0) - V.min(0)))
-
-
-def each_cage(test):
-    """Run ``test(name, V, F)`` on every cage; name the cage in a failure."""
-    for name, (V, F) in CAGES.items():
-        try:
-            test(name, V, F)
-        except PropertyFailure as e:
-            raise PropertyFailure(f"[{name} cage] {e}") from None
 
 
 @ex("1.4", points=1)
@@ -121,13 +112,18 @@ def test_negative_inside_nonconvex_not_clamped(impl):
 @ex("1.4", points=0.5)
 def test_similarity_invariance_and_orientation(impl):
     """Rotating, scaling and moving cage and points together leaves the coordinates
-    unchanged (1e-12); so does reversing every triangle (MVC ignore orientation)."""
+    unchanged (1e-12); so does reversing every triangle (MVC ignore orientation). The
+    weights must first reproduce the inside points (1e-10 of the size)."""
     rng = np.random.default_rng(4)
     Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     for name in ["box", "L", "notched"]:
         V, F = CAGES[name]
         P = np.vstack([inside_points(V, F, 60), outside_points(V, F, 60)])
         W = mvc(impl, P, V, F)
+        # Invariance is only worth checking for weights that are coordinates: zero or
+        # constant weights would be invariant too.
+        check_close(f"[{name} cage] linear reproduction (before invariance)",
+                    (W[:60] @ V) / size(V), P[:60] / size(V), TOL, points=P[:60])
         moved = lambda X: 2.5 * X @ Q.T + np.array([3.0, -1.0, 0.5])
         check_close(f"[{name} cage] similarity invariance", mvc(impl, moved(P), moved(V), F), W, 1e-12, points=P)
         check_close(f"[{name} cage] orientation independence", mvc(impl, P, V, F[:, ::-1]), W, 1e-12, points=P)

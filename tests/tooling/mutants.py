@@ -69,6 +69,9 @@ MVC_MUTANTS = [
          "    far &= (np.abs(w).sum(axis=(1, 2)) > 2.0 * np.abs(w.sum(axis=(1, 2))))[:, None]\n"
          "    w[far] = far_triangle_weights(E[far])\n"),
     ], ["test_far_field"]),
+    ("all-zero weights (a stub that returns the right shape)", "mvc", [
+        ("REPLACE_BODY:mean_value_coordinates", "    return np.zeros((len(P), len(V)))\n"),
+    ], ["test_partition_of_unity", "test_similarity_invariance_and_orientation"]),
 ]
 
 
