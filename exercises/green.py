@@ -272,6 +272,30 @@ def on_cage(P, V, F):
     return mask
 
 
+def check_points_and_cage(P, V, F):
+    """The checked inputs of :func:`green_coordinates` (and of chapter 5's derivatives):
+    points as an (n, 3) float64 array, a closed, manifold, outward cage, no point on it.
+
+    Returns
+    -------
+    P : (n, 3) float64, V : (m, 3) float64, F : (t, 3) int64
+
+    Raises
+    ------
+    CageError
+        Wrong shapes or dtypes, NaN, a bad or inward cage, or points on the cage (where the
+        coordinates and their derivatives are not defined).
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=True)
+    touching = on_cage(P, V, F)
+    if touching.any():
+        raise CageError(f"{touching.sum()} query point(s) lie on the cage, where Green "
+                        f"coordinates are not defined, first {P[np.argmax(touching)].tolist()}; "
+                        "move them inside.")
+    return P, V, F
+
+
 def _vertex_incidence(F, m):
     """Sparse (3t, m) matrix that adds the value of corner k of triangle j, stored at
     row 3 j + k, to the cage vertex F[j, k]."""
@@ -322,13 +346,7 @@ def green_coordinates(P, V, F):
     columns (a sparse incidence matrix, or ``np.add.at``); ``psi`` needs no summing.
     Process the points in chunks so that memory stays bounded.
     """
-    P = as_points(P)
-    V, F = as_cage(V, F, require_outward=True)
-    touching = on_cage(P, V, F)
-    if touching.any():
-        raise CageError(f"{touching.sum()} query point(s) lie on the cage, where Green "
-                        f"coordinates are not defined, first {P[np.argmax(touching)].tolist()}; "
-                        "move them inside.")
+    P, V, F = check_points_and_cage(P, V, F)
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 4.4 (green_coordinates): assembling the coordinates of many points")
 

@@ -45,7 +45,8 @@ from cagelab.geometry.inside import require_inside, winding_number
 from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale
 
 from green import (FOUR_PI, NEXT, PAIRS_PER_CHUNK, PREV, _dot, _norm, _vertex_incidence,
-                   edge_logs, face_normals, green_coordinates, on_cage, solid_angle)
+                   check_points_and_cage, edge_logs, face_normals, green_coordinates,
+                   solid_angle)
 
 #: Entries ``(row, column)`` of the packed Hessian, in order: xx, yy, xy, xz, yz.
 PACKED = ((0, 0), (1, 1), (0, 1), (0, 2), (1, 2))
@@ -117,17 +118,6 @@ def triangle_gradient_terms(E):
     raise NotImplementedError("Exercise 5.1 (triangle_gradient_terms): gradients of the Green coordinates")
 
 
-def _points_cage(P, V, F):
-    """Check query points and a cage as :func:`green_coordinates` does."""
-    P = as_points(P)
-    V, F = as_cage(V, F, require_outward=True)
-    touching = on_cage(P, V, F)
-    if touching.any():
-        raise CageError(f"{touching.sum()} query point(s) lie on the cage, where the Green "
-                        f"coordinates have no derivatives, first {P[np.argmax(touching)].tolist()}.")
-    return P, V, F
-
-
 def _chunks(n, t):
     """Slices of at most PAIRS_PER_CHUNK / t points: bounded memory whatever n."""
     chunk = max(1, PAIRS_PER_CHUNK // t)
@@ -156,7 +146,7 @@ def green_gradients(P, V, F):
 
     Hint: add each triangle's ``grad_phi`` to its corners as chapter 4 added ``phi``.
     """
-    P, V, F = _points_cage(P, V, F)
+    P, V, F = check_points_and_cage(P, V, F)
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 5.1 (green_gradients, part of it): gradients of the Green coordinates")
 
@@ -256,7 +246,7 @@ def green_hessians(P, V, F):
     Hint: a triangle's share of a vertex's Hessian is not symmetric on its own (only the
     sum over the vertex's triangles is): sum the full matrices, then pack.
     """
-    P, V, F = _points_cage(P, V, F)
+    P, V, F = check_points_and_cage(P, V, F)
     # YOUR CODE HERE
     raise NotImplementedError("Exercise 5.2 (green_hessians, part of it): Hessians of the Green coordinates, packed")
 
