@@ -66,3 +66,18 @@ def test_vhm_forbids_ready_made_arap_and_polar_decompositions():
     got = charged("\n\ndef solve(state, targets, iterations=10, rotations=None, as_similar=False):\n"
                   "    import igl\n    return igl.arap_solve(targets, state, None)\n", "vhm", base)
     assert set(got) == {"5.5"} and "arap_solve" in got["5.5"]
+
+
+def test_transfer_forbids_the_autocage_callbacks_and_ready_made_radial_bases():
+    """cagelab.geometry.autocage.automatic_cage and cage_problems call chapter 6 back; scipy's
+    radial basis interpolators would do exercise 6.5."""
+    base = (ROOT / "solutions" / "transfer.py").read_text()
+    got = charged("\n\ndef automatic_cage(V, F, target_faces=200, offsets=(0.1,), grid=60, verbose=False):\n"
+                  "    from cagelab.geometry.autocage import automatic_cage as ready\n"
+                  "    return ready(V, F)\n", "transfer", base)
+    assert set(got) == {"6.2"} and "automatic_cage" in got["6.2"], got
+    got = charged("\n\ndef correspondence(source_marks, target_marks, points):\n"
+                  "    from scipy.interpolate import RBFInterpolator\n"
+                  "    return RBFInterpolator(source_marks, target_marks, kernel='linear')(points)\n",
+                  "transfer", base)
+    assert set(got) == {"6.5"} and "RBFInterpolator" in got["6.5"], got
