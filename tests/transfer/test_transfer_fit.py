@@ -4,7 +4,7 @@ rotations on the source's medial axis. Source: the bar (1666 vertices, all fitte
 
 Tolerances: affine maps (rigid motions, stretches) are in the map space and are fitted
 exactly, to 1e-8 of the size; the bend of curvature 0.6 is fitted to 1e-2 of the size (seen
-6.2e-3) and its rotations on the axis match the bend's within 0.06 (Frobenius, seen 0.033);
+6.2e-3) and its rotations on the axis match the bend's within 0.06 (largest entry, seen 0.033);
 the fit solves its normal equations to 1e-9 of the right-hand side; rotations are rotations
 to 1e-9.
 """

@@ -8,8 +8,8 @@ space, the single handle chosen so that a rigid motion of the source is the same
 motion of the target); the bar transferred to itself recovers the bend within 5 times the
 fitting error measured over all its vertices (seen 3.5 times: the rotations carry the
 fit's error and the map integrates them along the bar); after the solve, the rotations of the
-long bar's Jacobians at its points are the transferred ones within 0.08 (Frobenius, seen
-0.05) and the Jacobians are near-rigid, sigma_max / sigma_min <= 1.05 (seen 1.016).
+long bar's Jacobians at its points are the transferred ones within 0.06 (largest entry,
+seen 0.033) and the Jacobians are near-rigid, sigma_max / sigma_min <= 1.05 (seen 1.016).
 """
 import numpy as np
 import pytest
@@ -94,7 +94,7 @@ def rotation_of(J):
 def test_target_takes_the_transferred_rotations(impl):
     """The bend carried to the long bar: at the target's points, the rotations of the
     solved map's Jacobians (from the implementation's chapter 5 gradients) are the
-    transferred ones within 0.08, and the Jacobians are near-rigid (sigma_max / sigma_min
+    transferred ones within 0.06 (largest entry), and the Jacobians are near-rigid (sigma_max / sigma_min
     <= 1.05)."""
     V, F, Vc, Fc = bar()
     source = bar_source(impl)
@@ -105,7 +105,7 @@ def test_target_takes_the_transferred_rotations(impl):
     g_phi, g_psi = call(impl.vhm.green_gradients, points, Vtc, Ftc)
     J = np.einsum("ia,pib->pab", At, g_phi) + np.einsum("ja,pjb->pab", Bt, g_psi)
     rotations, s = rotation_of(J)
-    check_close("the target's rotations are the transferred ones", rotations, R, 0.08, points=points,
+    check_close("the target's rotations are the transferred ones", rotations, R, 0.06, points=points,
                 hint="pass the source's rotations to vhm.solve as rotations=")
     ratio = s[:, 0] / s[:, 2]
     check_all("near-rigid Jacobians: sigma_max / sigma_min <= 1.05", ratio <= 1.05, ratio, points=points)
