@@ -1,8 +1,10 @@
 """Named meshes and cages of the course, and reading / writing mesh files.
 
 Everything here works offline: the ant, the nut and the sphere are the example files that
-ship inside pyvista (pyvista never downloads them), the bar is generated, and the ant's cage
-is a data file of this package made by :mod:`cagelab.geometry.autocage`.
+ship inside pyvista (pyvista never downloads them), the bar and the creatures of chapter 6
+("dog", "dachshund", "giraffe", "ring_dog", "merged_dog", :mod:`cagelab.geometry.creatures`)
+are generated, and the ant's and the creatures' cages are data files of this package made by
+:mod:`cagelab.geometry.autocage`.
 
 Every function returns ``(V, F)``: vertices (m, 3) float64 and triangles (t, 3) int64,
 counter-clockwise seen from outside.
@@ -82,6 +84,31 @@ _MESHES = {
 }
 
 
+def _creature_mesh(name):
+    from cagelab.geometry.creatures import creature
+
+    c = creature(name)
+    return c["V"], c["F"]
+
+
+def _creature_cage(name):
+    from cagelab.geometry.creatures import creature_cage
+
+    return creature_cage(name)
+
+
+_CREATURES = {  # the names of cagelab.geometry.creatures.CREATURES (not imported: it needs libigl)
+    "dog": "reference proportions",
+    "dachshund": "long body, short legs",
+    "giraffe": "long neck and legs",
+    "ring_dog": "the dog with its tail fused to its back (genus 1)",
+    "merged_dog": "the dog with its front legs merged into one",
+}
+_MESHES.update({name: (f"generated quadruped of chapter 6: {doc}",
+                       lambda name=name: _creature_mesh(name))
+                for name, doc in _CREATURES.items()})
+
+
 def _available(name):
     return name not in _PYVISTA_FILES or _pyvista_example_path(name) is not None
 
@@ -99,7 +126,8 @@ def load_mesh(name):
     ----------
     name : str
         One of ``list_meshes()``: "ant", "nut", "sphere" (pyvista's bundled examples, in their
-        own units) or "bar" (generated, from (-2, -0.5, -0.5) to (2, 0.5, 0.5)).
+        own units), "bar" (generated, from (-2, -0.5, -0.5) to (2, 0.5, 0.5)) or a creature
+        of :mod:`cagelab.geometry.creatures` ("dog", ...; generated, needs libigl).
 
     Returns
     -------
@@ -143,6 +171,9 @@ _CAGES = {
     "notched": ("3 x 3 x 1 block with a notch (non-convex)", notched_box_cage),
     "sphere": ("80-triangle icosphere around the sphere mesh", _sphere_cage),
 }
+_CAGES.update({name: (f"automatic cage of the {name.replace('_', ' ')} (cagelab.geometry.creatures)",
+                      lambda name=name: _creature_cage(name))
+               for name in _CREATURES})
 
 
 def list_cages():
@@ -153,7 +184,7 @@ def list_cages():
 def load_cage(name):
     """A named cage of the course.
 
-    "ant", "bar" and "sphere" enclose the mesh of the same name; "box", "l" and "notched" are
+    "ant", "bar", "sphere" and the creatures ("dog", ...) enclose the mesh of the same name; "box", "l" and "notched" are
     the hand-made cages of :mod:`cagelab.geometry.shapes`.
 
     Parameters
