@@ -60,7 +60,7 @@ from scipy.sparse.csgraph import connected_components
 from cagelab.geometry.validate import CageError, as_points, signed_volume
 
 __all__ = ["CREATURES", "POSES", "JOINT_NAMES", "PARENTS", "BONES", "BLEND", "DEFAULT_RESOLUTION",
-           "creature", "creature_volume", "creature_points", "creature_cage", "pose",
+           "creature", "resolution_for", "creature_volume", "creature_points", "creature_cage", "pose",
            "pose_rotations", "skinning_weights", "bone_samples", "at_labels", "implicit_field"]
 
 CREATURES = ("dog", "dachshund", "giraffe", "ring_dog", "merged_dog")
@@ -197,11 +197,11 @@ def _segment_parameters(P, A, B):
     many times faster than forming the (n, q, 3) differences."""
     AB = B - A                                                   # (q, 3)
     length2 = np.maximum(np.einsum("ij,ij->i", AB, AB), 1e-300)
-    PA = P - P.mean(axis=0) if len(P) else P                     # centred: less cancellation
-    A0 = A - (P.mean(axis=0) if len(P) else 0.0)
-    along = PA @ AB.T - np.einsum("ij,ij->i", A0, AB)            # (x - a) . (b - a)
-    dist2 = (np.einsum("ij,ij->i", PA, PA)[:, None] - 2.0 * PA @ A0.T
-             + np.einsum("ij,ij->i", A0, A0))                    # |x - a|^2
+    # each value depends on its own point only (not on the chunk), so results never depend
+    # on how the points were batched; coordinates are O(1), so the cancellation costs ~1e-15
+    along = P @ AB.T - np.einsum("ij,ij->i", A, AB)              # (x - a) . (b - a)
+    dist2 = (np.einsum("ij,ij->i", P, P)[:, None] - 2.0 * P @ A.T
+             + np.einsum("ij,ij->i", A, A))                      # |x - a|^2
     t = np.clip(along / length2, 0.0, 1.0)
     closest2 = dist2 - 2.0 * t * along + t * t * length2         # |x - a - t (b - a)|^2
     return t, np.sqrt(np.maximum(closest2, 0.0))
@@ -251,15 +251,40 @@ def _clean(V, F):
     return np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int64)
 
 
-def _marching_cubes(A, B, R, resolution):
-    """Closed triangle surface of {f = 0}: V (n, 3) float64, F (k, 3) int64, and spacing h."""
+def _field_on_grid(G, counts, h, A, B, R, stride=4):
+    """The implicit function at the grid corners G (nx*ny*nz, 3), coarse to fine.
+
+    The function changes by at most about |x - y| between two points (it is a smooth
+    minimum of distance-like functions whose slopes stay below 1.1), so a corner whose
+    nearest corner of the ``stride`` times coarser grid has a value farther than ``2 stride h``
+    from 0 has that value's sign, and only the sign matters there: marching cubes interpolates
+    along the edges where the sign changes, and both ends of such an edge lie within h of the
+    surface, where every value is computed exactly. The surface is the same as from the
+    full evaluation (the tests compare them), a few times faster on fine grids."""
+    nx, ny, nz = (int(n) for n in counts)
+    grid = G.reshape(nz, ny, nx, 3)
+    pick = [np.unique(np.r_[np.arange(0, n, stride), n - 1]) for n in (nz, ny, nx)]
+    coarse = _field(grid[np.ix_(*pick)].reshape(-1, 3), A, B, R).reshape([len(p) for p in pick])
+    # index of the nearest coarse sample along each axis, for every fine index
+    nearest = [np.abs(np.arange(n)[:, None] - p[None, :]).argmin(axis=1) for n, p in zip((nz, ny, nx), pick)]
+    S = coarse[np.ix_(*nearest)].ravel()
+    near = np.abs(S) <= 2 * stride * h
+    S[near] = _field(G[near], A, B, R)
+    return S
+
+
+def _marching_cubes(A, B, R, resolution, coarse_from=50_000):
+    """Closed triangle surface of {f = 0}: V (n, 3) float64, F (k, 3) int64, and spacing h.
+
+    Grids of at least ``coarse_from`` corners are evaluated coarse to fine (None: never)."""
     import igl
 
     pad = R.max() + 2 * BLEND
     lo = np.minimum(A, B).min(axis=0) - pad
     hi = np.maximum(A, B).max(axis=0) + pad
     G, counts, h = _grid(lo, hi, resolution)
-    S = _field(G, A, B, R)
+    coarse = coarse_from is not None and len(G) >= coarse_from
+    S = _field_on_grid(G, counts, h, A, B, R) if coarse else _field(G, A, B, R)
     # a grid value of exactly 0 (or nearly) would put a vertex on a grid corner shared by
     # several cubes and make zero-area triangles: keep every value at least 1e-3 h from 0
     tiny = 1e-3 * h
@@ -319,8 +344,8 @@ def creature(name, resolution=DEFAULT_RESOLUTION):
         One of :data:`CREATURES`.
     resolution : int
         Grid cells of the marching cubes along the creature's longest side. The default (88)
-        gives 3,000-8,000 vertices; the vertex count grows like ``resolution**2`` (about 220
-        gives 30,000 on the dog).
+        gives 3,000-8,000 vertices; the vertex count grows like ``resolution**2``
+        (:func:`resolution_for`; 205 gives 30,000 on the dog).
 
     Returns
     -------
@@ -348,6 +373,19 @@ def creature(name, resolution=DEFAULT_RESOLUTION):
     Every array is a fresh copy (the cached originals stay untouched).
     """
     return {key: _copy(value) for key, value in _build(name, resolution).items()}
+
+
+def resolution_for(name, vertices):
+    """The resolution (int) that gives about ``vertices`` surface vertices for creature
+    ``name``: the count grows like the square of the resolution, measured from the default.
+
+    >>> creature("dog", resolution=resolution_for("dog", 30_000))["V"].shape[0] // 1000
+    30
+    """
+    if not vertices > 0:
+        raise ValueError(f"vertices must be positive, got {vertices!r}.")
+    default = len(_build(name, DEFAULT_RESOLUTION)["V"])
+    return int(round(DEFAULT_RESOLUTION * np.sqrt(vertices / default)))
 
 
 def implicit_field(c, P):

@@ -41,7 +41,13 @@ def test_surface_is_closed_manifold_outward_one_piece_without_self_intersection(
     as_cage(V, F)                                   # closed, manifold, oriented, outward
     assert signed_volume(V, F) > 0
     assert C._components(F, len(V))[1] == 1
-    assert self_intersections(V, F) == []
+    assert intersecting_pairs(V, F) == 0
+
+
+def test_the_course_self_intersection_test_agrees():
+    # seconds per creature, so one of them here (all five gave [] when they were made)
+    c = C.creature("dachshund")
+    assert self_intersections(c["V"], c["F"]) == []
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -69,6 +75,7 @@ def test_skeleton_is_shared_and_left_is_plus_y():
 def test_resolution_refines_and_bad_names_are_refused():
     coarse, fine = C.creature("dog", resolution=40), C.creature("dog")
     assert len(coarse["V"]) < len(fine["V"]) / 3
+    assert 150 < C.resolution_for("dog", 30_000) < 260
     with pytest.raises(CageError, match="choose one of"):
         C.creature("cat")
     with pytest.raises(CageError, match="resolution"):
@@ -82,6 +89,14 @@ def test_creatures_are_deterministic_and_copies():
         assert np.array_equal(a[key], fresh[key])
     a["V"][:] = 0                                                     # callers get copies
     assert np.array_equal(C.creature("giraffe")["V"], fresh["V"])
+
+
+@pytest.mark.parametrize("name", ["dog", "ring_dog"])
+def test_coarse_to_fine_field_gives_the_same_surface(name):
+    A, B, R = C.creature(name)["primitives"]
+    full = C._marching_cubes(A, B, R, 60, coarse_from=None)
+    fast = C._marching_cubes(A, B, R, 60, coarse_from=0)
+    assert np.array_equal(full[0], fast[0]) and np.array_equal(full[1], fast[1])
 
 
 def test_load_mesh_and_load_cage_know_the_creatures():
