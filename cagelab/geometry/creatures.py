@@ -94,7 +94,7 @@ BONES.setflags(write=False)
 
 BLEND = 0.04                 # blend radius k of the smooth minimum
 DEFAULT_RESOLUTION = 88      # grid cells along the longest side at the default resolution
-SKIN_POWER = 4.0             # skinning weights ~ (distance / radius)^-SKIN_POWER
+SKIN_SOFTNESS = 0.1          # width of the skinning weights' blend across a joint
 
 
 # --- proportions ------------------------------------------------------------------------------
@@ -462,10 +462,14 @@ def creature_points(name, count, seed=0):
 def skinning_weights(c, P):
     """Linear-blend-skinning weights (n, b) of points P (n, 3) on the creature's bones.
 
-    ``w_b(x) ~ (d_b(x) / r_b(x) + 0.01)^-4``, normalised to sum 1, where ``d_b`` is the distance
-    from ``x`` to bone ``b`` (a segment) and ``r_b`` the bone's radius at the closest point:
-    smooth in ``x``, near 1 for the bone a point sits around, shared half and half across a
-    joint. Computed in logarithms so that a point on a bone (d = 0) is no problem."""
+    A softmax of the distances to the bones' rounded cones:
+    ``w_b(x) ~ exp(-(d_b(x) - r_b(x)) / SKIN_SOFTNESS)``, normalised to sum 1, where ``d_b``
+    is the distance from ``x`` to bone ``b`` (a segment) and ``r_b`` the cone's radius at the
+    closest point, so ``d_b - r_b`` is about the distance to that bone's part of the surface
+    (negative inside it). Smooth in ``x``, near 1 inside one limb, half and half across a
+    joint, and the blend is ``SKIN_SOFTNESS`` = 0.1 wide: sharper weights fold the inside
+    of a bent limb (tetrahedra of :func:`creature_volume` turn inside out), softer ones let a
+    short leg's foot follow the body."""
     c = _as_creature(c)
     P = as_points(P)
     A, B = c["joints"][c["bones"][:, 0]], c["joints"][c["bones"][:, 1]]
@@ -473,9 +477,8 @@ def skinning_weights(c, P):
     W = np.empty((len(P), len(A)))
     for s in range(0, len(P), 100_000):
         t, dist = _segment_parameters(P[s:s + 100_000], A, B)
-        score = -SKIN_POWER * np.log(dist / (R[:, 0] + t * (R[:, 1] - R[:, 0])) + 0.01)
-        score -= score.max(axis=1, keepdims=True)
-        w = np.exp(score)
+        score = -(dist - (R[:, 0] + t * (R[:, 1] - R[:, 0]))) / SKIN_SOFTNESS
+        w = np.exp(score - score.max(axis=1, keepdims=True))
         W[s:s + 100_000] = w / w.sum(axis=1, keepdims=True)
     return W
 

@@ -146,6 +146,14 @@ def test_poses_keep_connectivity_and_do_not_self_intersect(name):
         assert intersecting_pairs(P, c["F"]) == 0, f"{name} in pose {p} intersects itself"
 
 
+def test_posed_volume_hardly_folds():
+    c = C.creature("dog")
+    V, T = C.creature_volume("dog")
+    for p in C.POSES[1:]:
+        inverted = (C.tet_volumes(C.pose(c, p, points=V), T) <= 0).sum()
+        assert inverted <= 1e-3 * len(T), f"{inverted} of {len(T)} tetrahedra turn over in {p}"
+
+
 def test_poses_do_what_they_say():
     c = C.creature("dog")
     J = dict(zip(C.JOINT_NAMES, c["joints"]))
@@ -177,7 +185,7 @@ def test_skinning_weights_are_a_partition_of_unity():
     assert np.abs(W.sum(axis=1) - 1).max() < 1e-12
     feet = c["V"][:, 2] < c["V"][:, 2].min() + 0.05
     lower_legs = [b for b, (_, j) in enumerate(c["bones"]) if C.JOINT_NAMES[j].endswith("_foot")]
-    assert W[feet][:, lower_legs].sum(axis=1).min() > 0.7         # the paws reach past the bones
+    assert W[feet][:, lower_legs].sum(axis=1).min() > 0.9
 
 
 def test_bad_poses_are_refused():
