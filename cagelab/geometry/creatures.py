@@ -8,15 +8,15 @@ construction rather than from a matching algorithm:
 2. an **implicit surface**: one rounded cone (a capsule whose radius changes linearly from
    one end to the other) around each bone, plus a few extra ones (paws), joined by the smooth
    minimum ``f = -k log sum_i exp(-d_i / k)`` of their distance-like functions ``d_i``, with
-   blend radius ``k = BLEND`` (0.04; the body is about 1.2 long). Inside is ``f < 0``;
+   blend radius ``k = BLEND`` (0.04; the dog's body is 1.1 long). Inside is ``f < 0``;
 3. **marching cubes** (``igl.marching_cubes``) of ``f`` on a regular grid that has
    ``resolution`` cells along the creature's longest side, then cleaned: the largest
    connected piece, outward oriented. The result is a closed, manifold, non-self-intersecting
    triangle surface; the grid is fixed by the proportions, so every run gives the same arrays.
 
 Conventions: the creature faces **+x**, up is **+z**, its **left is +y** (so "front_left_foot"
-has y > 0) and its right is -y. The feet stand near z = -0.8 to -1.0, the pelvis is the
-origin.
+has y > 0) and its right is -y. The pelvis is the origin; the feet are below it (z = -0.44
+for the dachshund, -0.93 for the dog, -1.3 for the giraffe).
 
 The joints (parents in brackets): pelvis (root), chest (pelvis), neck (chest: the base of the
 neck), head (neck: the top of the neck, where the skull sits), nose (head: the snout's tip),
