@@ -2,7 +2,10 @@
 
     python benchmarks/bench_transfer.py [--quick]
 
-Per pair (source -> target), with the reference (``solutions/transfer.py``, plain numpy):
+Per pair (source -> target), with the reference (``solutions/transfer.py``, plain numpy): the
+bar bent onto itself, onto a longer bar and onto the ant; the dog's gallop onto every
+creature of ``cagelab.geometry.creatures`` (itself, the dachshund, the giraffe, the ring dog
+of genus 1, the merged dog), corresponding points two per bone from the shared skeleton:
 
 * the automatic cage of the source's and the target's mesh (``transfer.automatic_cage``,
   200 faces, 60-cell grid), time, faces and offset (the transfer itself uses the shipped or
@@ -11,11 +14,13 @@ Per pair (source -> target), with the reference (``solutions/transfer.py``, plai
   and the rigid points) and ``prepare_target`` (the target's one-handle VHM);
 * per pose: the fit (``fit_source``), the transfer (``source_rotations`` plus the handle),
   the solve (one global step of ``vhm.solve``) and the target's deformation
-  (``phi @ A + psi @ B`` on its vertices); the fit's error and, for a pair whose target is
-  the source itself, the transfer's error, both in units of the size.
+  (``phi @ A + psi @ B`` on its vertices); the fit's error and the distance from the
+  transferred target to the target's own pose (the same bend, or the creature skinned with
+  the same joint rotations; largest and mean), both in units of the size.
 
-Then the interactive figure: a pose of the bar carried to a 30,000-vertex target (the long
-bar's surface, refined), after precomputation. The target's Green coordinates are computed
+Then the interactive figure, twice: the bar's bends carried to a 30,000-vertex target (the
+long bar's surface, refined), and the dog's four poses carried to the dachshund meshed at
+30,000 vertices, after precomputation. The target's Green coordinates are computed
 once with the course's compiled path (``cagelab.fast.green``); per pose the fit, the
 rotations, the solve and the deformation run in plain numpy, the deformation either as the
 (n, m + t) product with ``[A; B]`` ("full") or through the map's affine space (the target's
@@ -54,6 +59,7 @@ import vhm                                                          # noqa: E402
 
 from cagelab import grid_box_cage, load_cage, load_mesh             # noqa: E402
 from cagelab.fast.green import green_coordinates_fast               # noqa: E402
+from cagelab.geometry import creatures                              # noqa: E402
 from cagelab.geometry import meshes                                 # noqa: E402
 from cagelab.geometry.validate import cage_scale                    # noqa: E402
 from bench_mvc import cpu_model, load_average, timed                # noqa: E402
@@ -91,7 +97,9 @@ def inside_points(V, F, count, seed=0):
 
 def pairs():
     """(name, source mesh (V, F), source cage, source rigid points, target mesh, target
-    cage, target points, source pose)."""
+    cage, target points, source pose, the target's own pose or None): the bar onto itself, a longer bar and the ant, and the
+    dog's gallop onto every other creature (shipped cages, two samples per bone carried by
+    the shared skeleton's labels)."""
     V, F = load_mesh("bar")
     Vc, Fc = load_cage("bar")
     V_ant, F_ant = load_mesh("ant")
@@ -99,12 +107,26 @@ def pairs():
     ant_points = vhm.medial_points(V_ant, F_ant, RIGID)
     pose = bend(V, CURVATURE)
     return [
-        ("bar -> bar (itself)", (V, F), (Vc, Fc), axis_points(), (V, F), (Vc, Fc), axis_points(), pose),
+        ("bar -> bar (itself)", (V, F), (Vc, Fc), axis_points(), (V, F), (Vc, Fc), axis_points(), pose, pose),
         ("bar -> long bar", (V, F), (Vc, Fc), axis_points(), (V * STRETCH, F), (Vc * STRETCH, Fc),
-         axis_points() * STRETCH, pose),
-        ("bar -> ant (medial points)", (V, F), (Vc, Fc), axis_points(), (V_ant, F_ant), (Vc_ant, Fc_ant),
-         ant_points, pose),
+         axis_points() * STRETCH, pose, None),
+        ("bar -> ant (medial points, timing only)", (V, F), (Vc, Fc), axis_points(), (V_ant, F_ant),
+         (Vc_ant, Fc_ant), ant_points, pose, None),
+        *creature_pairs("dog", "gallop"),
     ]
+
+
+def creature_pairs(source_name, pose_name, per_bone=2):
+    source = creatures.creature(source_name)
+    samples, labels = creatures.bone_samples(source, per_bone)
+    rows = []
+    for name in creatures.CREATURES:
+        target = source if name == source_name else creatures.creature(name)
+        rows.append((f"{source_name} -> {name} ({pose_name})", (source["V"], source["F"]),
+                     creatures.creature_cage(source_name), samples, (target["V"], target["F"]),
+                     creatures.creature_cage(name), creatures.at_labels(target, labels),
+                     creatures.pose(source, pose_name), creatures.pose(target, pose_name)))
+    return rows
 
 
 def automatic_cage_row(name, V, F):
@@ -118,9 +140,9 @@ def automatic_cage_row(name, V, F):
 def per_pair(quick):
     print("\n## Per pair (reference, plain numpy; per-pose times the best of 5)\n")
     print("| pair | cage: source | cage: target | prepare source (s) | prepare target (s) | fit (ms) "
-          "| transfer (ms) | solve (ms) | deform (ms) | fit error | transfer error |")
+          "| transfer (ms) | solve (ms) | deform (ms) | fit error | to target's own pose (max, mean) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for name, (V, F), source_cage, rigid, (Vt, Ft), target_cage, points, pose in pairs():
+    for name, (V, F), source_cage, rigid, (Vt, Ft), target_cage, points, pose, own in pairs():
         cages = [automatic_cage_row("", V, F)[2:], automatic_cage_row("", Vt, Ft)[2:]]
         source, t_source = timed(lambda: transfer.prepare_source(*source_cage, V, rigid))
         target, t_target = timed(lambda: transfer.prepare_target(*target_cage, points))
@@ -131,7 +153,8 @@ def per_pair(quick):
                                      repeat=5)
         moved, t_deform = timed(lambda: phi @ At + psi @ Bt, repeat=5)
         size = cage_scale(V)
-        self_error = (f"{np.linalg.norm(moved - pose, axis=1).max() / size:.2e}" if Vt is V else "-")
+        gap = None if own is None else np.linalg.norm(moved - own, axis=1) / cage_scale(Vt)
+        self_error = "-" if gap is None else f"{gap.max():.2e}, {gap.mean():.2e}"
         print(f"| {name} | {cages[0]} | {cages[1]} | {t_source:.2f} | {t_target:.2f} | {1e3 * t_fit:.2f} | "
               f"{1e3 * t_transfer:.2f} | {1e3 * t_solve:.2f} | {1e3 * t_deform:.2f} | {error / size:.2e} | "
               f"{self_error} |")
@@ -152,16 +175,35 @@ def refined_long_bar(vertices):
     return grid_box_cage(np.array(meshes.BAR_LO) * STRETCH, np.array(meshes.BAR_HI) * STRETCH, (a, b, b))
 
 
-def interactive(quick):
-    vertices = 3_000 if quick else 30_000
+def interactive_bar(quick):
+    """The bar's bends onto the long bar's surface refined to 30,000 vertices."""
     V, F = load_mesh("bar")
     Vc, Fc = load_cage("bar")
-    Vt, _ = refined_long_bar(vertices)
-    Vtc, Ftc = Vc * STRETCH, Fc
-    print(f"\n## Interactive: a pose of the bar onto a {len(Vt):,}-vertex long bar "
-          f"(cage {len(Ftc)} faces, {RIGID} rigid points)\n")
-    source, t_source = timed(lambda: transfer.prepare_source(Vc, Fc, V, axis_points()))
-    target, t_target = timed(lambda: transfer.prepare_target(Vtc, Ftc, axis_points() * STRETCH))
+    Vt, _ = refined_long_bar(3_000 if quick else 30_000)
+    poses = [bend(V, c) for c in (0.2, 0.4, 0.6, 0.8, 1.0)]
+    interactive(f"bends of the bar onto a {len(Vt):,}-vertex long bar", (Vc, Fc, V, axis_points()),
+                (Vc * STRETCH, Fc, axis_points() * STRETCH), Vt, poses)
+
+
+def interactive_dog(quick):
+    """The dog's poses onto the dachshund at 30,000 vertices (the dog at its default size)."""
+    vertices = 3_000 if quick else 30_000
+    dog = creatures.creature("dog")
+    samples, labels = creatures.bone_samples(dog, 2)
+    dachshund = creatures.creature("dachshund", resolution=creatures.resolution_for("dachshund", vertices))
+    poses = [creatures.pose(dog, p) for p in creatures.POSES]
+    interactive(f"the dog's {len(poses)} poses onto a {len(dachshund['V']):,}-vertex dachshund",
+                (*creatures.creature_cage("dog"), dog["V"], samples),
+                (*creatures.creature_cage("dachshund"), creatures.at_labels(dachshund, labels)),
+                dachshund["V"], poses)
+
+
+def interactive(title, source_args, target_args, Vt, poses):
+    """Precompute, then time whole poses: fit, rotations, solve, deformation of Vt (n, 3)."""
+    Vtc, Ftc, points = target_args
+    print(f"\n## Interactive: {title} (target cage {len(Ftc)} faces, {len(points)} rigid points)\n")
+    source, t_source = timed(lambda: transfer.prepare_source(*source_args))
+    target, t_target = timed(lambda: transfer.prepare_target(Vtc, Ftc, points))
     (phi, psi), t_green = timed(lambda: green_coordinates_fast(Vt, Vtc, Ftc))
     C = np.hstack([phi, psi])
     # The target's map in its affine space (as cagelab.fast.vhm.prepare): X = base + basis @ y,
@@ -179,8 +221,6 @@ def interactive(quick):
     rest_JT = state["rest_jacobians"].transpose(0, 2, 1).reshape(3 * r, 3)
     print(f"precomputation: prepare_source {t_source:.2f} s, prepare_target {t_target:.2f} s, target's "
           f"Green coordinates (compiled) {t_green:.2f} s, reduced matrix {t_reduce:.2f} s")
-
-    poses = [bend(V, c) for c in np.linspace(0.2, 1.0, 5)]
 
     def frame_full(pose):
         A, B, _ = transfer.fit_source(source, pose)
@@ -222,7 +262,8 @@ def main(argv=None):
           f"load average {load_average()}")
     start = time.perf_counter()
     per_pair(args.quick)
-    interactive(args.quick)
+    interactive_bar(args.quick)
+    interactive_dog(args.quick)
     print(f"\nload average {load_average()}; {time.perf_counter() - start:.0f} s in all")
     return 0
 

@@ -55,7 +55,7 @@ def test_exact_at_the_marks(impl):
                     T / size(T), 1e-9, points=S, hint="mark k of the source pairs with mark k of the target")
 
 
-@ex("6.5", points=0.75)
+@ex("6.5", points=0.5)
 def test_affine_maps_are_reproduced(impl):
     """When the target marks are an affine image M s + c of the source marks, every point is
     carried by that affine map (1e-9 of the size): the radial part vanishes."""
@@ -67,7 +67,7 @@ def test_affine_maps_are_reproduced(impl):
                 "conditions sum_k w_k = 0, sum_k w_k s_k^T = 0")
 
 
-@ex("6.5", points=0.5)
+@ex("6.5", points=0.25)
 def test_the_ant_keeps_left_and_right(impl):
     """The ant carried to a warped ant through 8 marks: every vertex more than 1/20 of the size
     from the mid-plane x = 0 stays on its side."""

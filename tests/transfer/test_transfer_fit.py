@@ -24,7 +24,7 @@ ex = pytest.mark.exercise
 
 # --- Exercise 6.3 ---------------------------------------------------------------------------
 
-@ex("6.3", points=1)
+@ex("6.3", points=0.75)
 def test_affine_poses_are_fitted_exactly(impl):
     """A rigid motion and an anisotropic stretch of the bar are affine maps, which the map
     space holds and the pull does not resist: the fitted map moves every bar vertex where the
@@ -57,7 +57,7 @@ def test_fitting_error_is_what_it_says(impl):
     check_close("the bend is fitted within 1e-2 of the size", np.array([worst / size(V)]), 0.0, 1e-2)
 
 
-@ex("6.3", points=1)
+@ex("6.3", points=0.75)
 def test_fit_solves_the_least_squares_problem(impl):
     """The fit is chapter 5's global step with the rest vertices as handles and the rigidity
     term switched off (weight 0): the gradient of that energy (the vhm tests' own assembly)

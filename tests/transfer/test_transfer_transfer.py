@@ -36,7 +36,7 @@ def targets(impl):
     return out
 
 
-@ex("6.6", points=1)
+@ex("6.6", points=0.75)
 def test_identity_transfers_to_the_identity(impl):
     """The source at rest: every target stays where it is (1e-9 of its size)."""
     V, F, Vc, Fc = bar()
@@ -48,7 +48,7 @@ def test_identity_transfers_to_the_identity(impl):
                     P / size(P), 1e-9, points=P)
 
 
-@ex("6.6", points=1)
+@ex("6.6", points=0.75)
 def test_rigid_motions_transfer_to_the_same_rigid_motion(impl):
     """A rigid motion p -> Q p + c of the source moves every target by the same Q and c
     (1e-8 of its size), wherever the target stands: the handle goes to
@@ -65,7 +65,7 @@ def test_rigid_motions_transfer_to_the_same_rigid_motion(impl):
                         points=P, hint="the handle's target is f(a_s) + R_0 (a_t - a_s)")
 
 
-@ex("6.6", points=1)
+@ex("6.6", points=0.75)
 def test_the_bar_transferred_to_itself_recovers_the_bend(impl):
     """Source and target the same bar (same cage, same points): the transferred map puts the
     bar's vertices within 5 times the fitting error of the bend (measured here over all
@@ -90,7 +90,7 @@ def rotation_of(J):
     return np.einsum("kab,kb,kbc->kac", U, D, Wt), s
 
 
-@ex("6.6", points=1)
+@ex("6.6", points=0.75)
 def test_target_takes_the_transferred_rotations(impl):
     """The bend carried to the long bar: at the target's points, the rotations of the
     solved map's Jacobians (from the implementation's chapter 5 gradients) are the
