@@ -97,6 +97,9 @@ sphinx:
     # index.html): the same icon as _static/favicon.svg
     html_extra_path:
       - _extra
+      # what the notebooks write for the built book (cagelab.book.plotting.book_files):
+      # scenes/*.html, the interactive 3D views, and figures/*.png, the decks' figures
+      - _build/book_files
     html_context:
       default_mode: light   # else the theme logs "Got invalid theme mode" (a console error)
     html_show_copyright: true

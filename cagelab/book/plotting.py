@@ -7,6 +7,15 @@ Each function returns a ``pyvista.Plotter``: call ``pl.show()`` in a notebook, o
 In notebooks, ``set_backend("static")`` (the default, used by the book) shows still images
 and ``set_backend("trame")`` interactive views in a live Jupyter session.
 
+The built book gets two kinds of files from the notebooks, written under ``_build/book_files/``
+(copied to the root of ``_build/html`` by ``html_extra_path`` in ``_config.yml``):
+
+* :func:`interactive_scene` exports a plotter as a self-contained vtk.js page
+  (``scenes/NAME.html``, rotate and zoom it in the browser, no network) and shows it in the
+  page in an iframe, under the static picture, which stays for print;
+* :func:`save_figure` saves a figure as ``figures/NAME.png`` for the lecture decks
+  (``lectures/*.md`` show ``![alt](../figures/NAME.png)``).
+
 Examples
 --------
 >>> from cagelab.geometry.meshes import load_mesh, load_cage
@@ -14,16 +23,28 @@ Examples
 """
 from __future__ import annotations
 
+import html
 import os
+import re
 import sys
+import warnings
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["set_backend", "to_polydata", "plot_cage", "plot_weights", "plot_side_by_side"]
+from cagelab.grading.exercises import ROOT
+
+__all__ = ["set_backend", "to_polydata", "plot_cage", "plot_weights", "plot_side_by_side",
+           "book_files", "interactive_scene", "save_figure"]
 
 WINDOW_SIZE = (800, 600)
 MESH_COLOR = "#d9c8a9"
 CAGE_COLOR = "#1f4e9c"
+
+#: The colour bar of a weight field: upright at the right edge, clear of the title (top
+#: left) and of a mesh centred in the window.
+SCALAR_BAR = {"title": "weight", "vertical": True, "position_x": 0.87, "position_y": 0.12,
+              "width": 0.06, "height": 0.7, "fmt": "%.2g", "n_labels": 5}
 
 _backend = "static"
 
@@ -126,10 +147,11 @@ def plot_cage(V_mesh, F_mesh, V_cage, F_cage, title=None, mesh_color=MESH_COLOR,
     return _finish(pl, screenshot)
 
 
-def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, cmap="RdBu_r",
-                 title=None, screenshot=None, window_size=WINDOW_SIZE, off_screen=None):
-    """A scalar field on a mesh, coloured by a diverging map centred at 0 (so negative
-    weights stand out), with the cage and one highlighted cage vertex if given.
+def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, cmap=None,
+                 symmetric=None, title=None, screenshot=None, window_size=WINDOW_SIZE, off_screen=None):
+    """A scalar field on a mesh, with the cage and one highlighted cage vertex if given.
+    Values with a negative part get a diverging map centred at 0 (so negative weights stand
+    out); values that are all >= 0 a sequential one from 0 to their maximum.
 
     Parameters
     ----------
@@ -142,8 +164,12 @@ def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, 
         Drawn as a wireframe.
     highlight_vertex : int, optional
         Cage vertex to mark (for example the one whose weight is shown).
-    cmap : str
-        A diverging matplotlib colormap.
+    cmap : str, optional
+        A matplotlib colormap; default "RdBu_r" (diverging) when some value is negative,
+        else "Reds" (sequential, white at 0).
+    symmetric : bool, optional
+        Colour range [-max|v|, max|v|] (True) or [0, max v] (False); default: True when some
+        value is negative. Give True to compare a positive field with a signed one.
 
     Returns
     -------
@@ -158,11 +184,14 @@ def plot_weights(V, F, values, V_cage=None, F_cage=None, highlight_vertex=None, 
         raise ValueError(f"values must have one entry per mesh vertex ({len(V)}), "
                          f"got shape {values.shape}.")
     limit = float(np.abs(values).max()) or 1.0
+    signed = bool((values < 0).any()) if symmetric is None else bool(symmetric)
+    if cmap is None:
+        cmap = "RdBu_r" if signed else "Reds"
     pl = _plotter(window_size=window_size, off_screen=off_screen)
     mesh = to_polydata(V, F)
     mesh.point_data["weight"] = values
-    pl.add_mesh(mesh, scalars="weight", cmap=cmap, clim=[-limit, limit],
-                scalar_bar_args={"title": "weight"})
+    pl.add_mesh(mesh, scalars="weight", cmap=cmap, clim=[-limit, limit] if signed else [0.0, limit],
+                scalar_bar_args=SCALAR_BAR)
     if V_cage is not None and F_cage is not None:
         _add_cage(pl, V_cage, F_cage, color="#444444", vertices=False)
     if highlight_vertex is not None and V_cage is not None:
@@ -203,3 +232,79 @@ def plot_side_by_side(panels, link_views=True, mesh_color=MESH_COLOR, cage_color
     if link_views and len(panels) > 1:
         pl.link_views()
     return _finish(pl, screenshot)
+
+
+def book_files(kind):
+    """The directory ``_build/book_files/<kind>`` (created), copied into the built book as
+    ``<kind>/`` (``html_extra_path`` in ``_config.yml``)."""
+    folder = ROOT / "_build" / "book_files" / kind
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def _check_name(name):
+    if not re.fullmatch(r"[a-z0-9][a-z0-9-]*", str(name)):
+        raise ValueError(f"name must be lower-case letters, digits and '-' (a file name), got {name!r}.")
+    return str(name)
+
+
+def interactive_scene(pl, name, alt, height=420):
+    """Export the plotter ``pl`` as an interactive vtk.js scene for the book and show it.
+
+    The scene is one self-contained HTML file (pyvista's trame export: vtk.js inlined, no
+    network), written to ``_build/book_files/scenes/<name>.html``; the built page shows it in
+    an iframe (``../scenes/<name>.html``): drag to rotate, scroll to zoom. Show the static
+    picture too (``pl.show()`` after this call): it is what a printed page keeps.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter, the scene, with its camera set.
+    name : str, file name without extension (lower case, digits, '-').
+    alt : str, what the scene shows (the iframe's title, read by screen readers).
+    height : int, the iframe's height in CSS pixels.
+
+    Returns
+    -------
+    IPython.display.HTML, the iframe (displayed when it is a cell's last value).
+    """
+    from IPython.display import HTML
+
+    path = book_files("scenes") / f"{_check_name(name)}.html"
+    with warnings.catch_warnings():                 # Plotter.export_html is deprecated in 0.49
+        warnings.simplefilter("ignore")
+        if hasattr(pl, "trame") and hasattr(pl.trame, "export_html"):
+            pl.trame.export_html(path)
+        else:                                       # pyvista < 0.49
+            pl.export_html(path)
+    size = path.stat().st_size
+    src = f"../scenes/{path.name}"
+    return HTML(f'<div class="cagelab-scene"><iframe src="{src}" title="{html.escape(alt)}" '
+                f'style="width: 100%; height: {int(height)}px; border: 1px solid #ccc;" '
+                f'loading="eager"></iframe><p class="cagelab-scene-note">Interactive: drag to '
+                f'rotate, scroll to zoom, shift-drag to pan ({size / 1e6:.1f} MB, '
+                f'<a href="{src}">full window</a>).</p></div>')
+
+
+def save_figure(figure, name, dpi=110):
+    """Save a figure for the lecture decks as ``_build/book_files/figures/<name>.png`` (shown in
+    a deck as ``![alt](../figures/<name>.png)``).
+
+    Parameters
+    ----------
+    figure : pyvista.Plotter or matplotlib.figure.Figure
+    name : str, file name without extension (lower case, digits, '-').
+    dpi : int, resolution of a matplotlib figure.
+
+    Returns
+    -------
+    path : pathlib.Path of the PNG.
+    """
+    path = book_files("figures") / f"{_check_name(name)}.png"
+    if hasattr(figure, "savefig"):
+        figure.savefig(path, dpi=dpi, bbox_inches="tight")
+    elif hasattr(figure, "screenshot"):
+        figure.screenshot(os.fspath(path))
+    else:
+        raise ValueError(f"save_figure needs a pyvista Plotter or a matplotlib Figure, "
+                         f"got {type(figure).__name__}.")
+    return Path(path)

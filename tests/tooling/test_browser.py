@@ -6,7 +6,8 @@ as ``make book``, which then has nothing left to do). Each page fails on: a requ
 other than 127.0.0.1, a failed request (or an HTTP error), a console error, math left
 untypeset (``$``, ``\\(``, ``\\[`` in the text outside code), an image that did not load,
 and, at 1280 px, content wider than the text column (cut off, or needing a horizontal scroll
-bar). Decks fail on the same, less the column (reveal.js scales each slide to the window),
+bar); at 390 px (a phone), a page wider than the window. The interactive 3D scenes
+(``scenes/*.html``, vtk.js) are pages of their own too, and load in the chapters' iframes. Decks fail on the same, less the column (reveal.js scales each slide to the window),
 and on a missing plugin (speaker notes, math), a broken overview or a missing chapter link.
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``.ci/run`` installs them) and selenium;
@@ -31,6 +32,8 @@ from cagelab.grading.exercises import ROOT
 CHROMIUM = [os.environ.get("CAGELAB_CHROMIUM", ""), "/usr/bin/chromium", "/usr/bin/chromium-browser"]
 DRIVER = [os.environ.get("CAGELAB_CHROMEDRIVER", ""), "/usr/bin/chromedriver"]
 WIDTH, HEIGHT = 1280, 900
+#: A narrow phone: no page may be wider than the window (code blocks scroll inside themselves).
+PHONE_WIDTH, PHONE_HEIGHT = 390, 844
 
 #: Defects already filed in issue 12 on pages whose notebooks are being edited elsewhere:
 #: the page's test is an expected failure (not strict) while the listed checks find them, and
@@ -250,6 +253,48 @@ def test_every_page(site, driver):
     assert not failures, "\n".join(failures)
     for line in expected:
         print("known (issue 12):", line)
+
+
+_PAGE_OVERFLOW = """
+const width = window.innerWidth;
+const page = document.scrollingElement.scrollWidth;
+const wide = [];
+if (page > width + 1) {
+  for (const e of document.body.querySelectorAll("*")) {
+    const r = e.getBoundingClientRect();
+    if (r.right > width + 1 && !e.closest("pre, .highlight, mjx-container, .MathJax, table")) {
+      const style = getComputedStyle(e);
+      if (style.display === "none" || style.visibility === "hidden") continue;
+      wide.push(e.tagName.toLowerCase() + (e.className ? "." + String(e.className).split(" ")[0] : "")
+                + " right " + Math.round(r.right) + ": " + (e.textContent || "").trim().slice(0, 40));
+    }
+  }
+}
+return {window: width, page: page, wide: wide.slice(-8)};
+"""
+
+
+def test_every_page_on_a_phone(site, driver):
+    """At 390 px, no page of the book is wider than the window: nothing needs a horizontal
+    scroll of the whole page (a code block or a table may scroll inside itself)."""
+    root, html = site
+    pages = [p for p in _pages(html) if not p.startswith("lectures/")]
+    driver.set_window_size(PHONE_WIDTH, PHONE_HEIGHT)
+    failures = []
+    try:
+        for page in pages:
+            report = _visit(driver, root + page)
+            _save_screenshot(driver, page + "@390")
+            width = driver.execute_script(_PAGE_OVERFLOW)
+            if width["page"] > width["window"] + 1:
+                failures.append(f"{page}: {width['page']} px wide in a {width['window']} px window; "
+                                f"sticking out: {width['wide']}")
+            problems = {name: report[key] for name, key in BOOK_CHECKS[:-1] if report[key]}
+            if problems:
+                failures.append(f"{page} at {PHONE_WIDTH} px: {problems}")
+    finally:
+        driver.set_window_size(WIDTH, HEIGHT)
+    assert not failures, "\n".join(failures)
 
 
 def test_every_deck(site, driver):

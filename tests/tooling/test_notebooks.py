@@ -102,3 +102,26 @@ def test_toc_entries_exist():
 def test_toc_pages_are_under_chapters():
     for entry in toc_files():
         assert Path(entry).parts[0] == "chapters", f"{entry}: the book's pages live in chapters/"
+
+
+EXERCISE_BOX = re.compile(r"^::::\{admonition\} Exercise (\d+\.\d+): `(\w+)` \((\d+) points?\)\n"
+                          r"(?:.*\n)*?:::\{admonition\} Hint\n:class: dropdown\n", re.M)
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_every_exercise_has_a_box_with_its_points_and_a_hint(path):
+    """A chapter that lists its exercises (``list_exercises("module", ...)``) has one
+    admonition per exercise, titled with its number, function and points (as in the module),
+    holding a collapsible hint (a ``dropdown`` admonition: sphinx-togglebutton)."""
+    from cagelab.book.course import implementation_dir
+    from cagelab.grading.exercises import list_exercises
+
+    nb = nbformat.read(path, as_version=4)
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    modules = re.findall(r'list_exercises\("(\w+)"', code)
+    if not modules:
+        pytest.skip(f"{path.name} lists no exercises")
+    markdown = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+    boxes = [(i, f, int(p)) for i, f, p in EXERCISE_BOX.findall(markdown)]
+    expected = [(e.id, e.function, e.points) for e in list_exercises(modules[0], directory=implementation_dir())]
+    assert boxes == expected, f"{path.name}: exercise boxes {boxes}, the module has {expected}"
