@@ -23,6 +23,7 @@ Examples
 """
 from __future__ import annotations
 
+import contextlib
 import html
 import os
 import re
@@ -35,7 +36,7 @@ import numpy as np
 from cagelab.grading.exercises import ROOT
 
 __all__ = ["set_backend", "to_polydata", "plot_cage", "plot_weights", "plot_side_by_side",
-           "book_files", "interactive_scene", "save_figure"]
+           "book_files", "interactive_scene", "save_figure", "SCALAR_BAR", "SCALAR_BAR_BELOW"]
 
 WINDOW_SIZE = (800, 600)
 MESH_COLOR = "#d9c8a9"
@@ -44,7 +45,11 @@ CAGE_COLOR = "#1f4e9c"
 #: The colour bar of a weight field: upright at the right edge, clear of the title (top
 #: left) and of a mesh centred in the window.
 SCALAR_BAR = {"title": "weight", "vertical": True, "position_x": 0.87, "position_y": 0.12,
-              "width": 0.06, "height": 0.7, "fmt": "%.2g", "n_labels": 5}
+              "width": 0.06, "height": 0.7, "fmt": "%.3g", "n_labels": 5}
+#: The colour bar of a panel of a multi-panel plotter (``shape=(1, k)``): across the bottom
+#: of the panel, where a long shape seen from the side leaves room.
+SCALAR_BAR_BELOW = {"vertical": False, "position_x": 0.2, "position_y": 0.04, "width": 0.6,
+                    "height": 0.08, "fmt": "%.3g", "n_labels": 4}
 
 _backend = "static"
 
@@ -248,6 +253,27 @@ def _check_name(name):
     return str(name)
 
 
+@contextlib.contextmanager
+def _without_vtk_wasm():
+    """Make the optional import of ``trame.widgets.vtklocal`` fail while a scene is exported.
+
+    The export starts trame-pyvista's trame server, which loads trame-vtklocal when it is
+    installed, and that downloads VTK's WebAssembly build from gitlab.kitware.com (a request
+    off the machine, and an error printed in the page when there is no network). The export
+    needs none of it: vtk.js is inlined in the scene.
+    """
+    name = "trame.widgets.vtklocal"
+    missing = object()
+    saved = sys.modules.get(name, missing)
+    if saved is missing:
+        sys.modules[name] = None                    # `import` now raises ImportError
+    try:
+        yield
+    finally:
+        if saved is missing and sys.modules.get(name, missing) is None:
+            del sys.modules[name]
+
+
 def interactive_scene(pl, name, alt, height=420):
     """Export the plotter ``pl`` as an interactive vtk.js scene for the book and show it.
 
@@ -270,7 +296,7 @@ def interactive_scene(pl, name, alt, height=420):
     from IPython.display import HTML
 
     path = book_files("scenes") / f"{_check_name(name)}.html"
-    with warnings.catch_warnings():                 # Plotter.export_html is deprecated in 0.49
+    with warnings.catch_warnings(), _without_vtk_wasm():   # Plotter.export_html: deprecated in 0.49
         warnings.simplefilter("ignore")
         if hasattr(pl, "trame") and hasattr(pl.trame, "export_html"):
             pl.trame.export_html(path)

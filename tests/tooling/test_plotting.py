@@ -2,6 +2,8 @@
 for the built book (interactive scenes, the decks' figures)."""
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -62,5 +64,6 @@ def test_an_interactive_scene_is_one_offline_file_shown_in_an_iframe(book_root):
     pl.close()
     path = book_root / "_build" / "book_files" / "scenes" / "tetra.html"
     text = path.read_text()
+    assert "trame_vtklocal.module.wasm" not in sys.modules     # no WebAssembly download
     assert "<script" in text and 'src="http' not in text and "src='http" not in text
     assert 'src="../scenes/tetra.html"' in shown.data and "&quot;tetrahedron&quot;" in shown.data
