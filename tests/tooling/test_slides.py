@@ -138,3 +138,20 @@ def test_command_line(tmp_path, capsys):
     assert slides.main([str(ROOT / "lectures"), str(tmp_path)]) == 0
     assert (tmp_path / "01_mvc.html").is_file()
     assert "wrote" in capsys.readouterr().out
+
+
+def test_deck_figures_are_made_by_their_chapter():
+    """Every figure a deck shows (``../figures/NAME.png``) is saved by its chapter's notebook
+    (``plotting.save_figure(..., "NAME")``) when the book is built: never copied by hand."""
+    import nbformat
+
+    for md in sorted((ROOT / "lectures").glob("*.md")):
+        shown = re.findall(r"!\[[^\]]+\]\(\.\./figures/([a-z0-9-]+)\.png\)", md.read_text(encoding="utf-8"))
+        notebook = ROOT / "chapters" / f"{md.stem}.ipynb"
+        if not notebook.is_file():
+            continue
+        nb = nbformat.read(notebook, as_version=4)
+        code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+        saved = set(re.findall(r'save_figure\(\w+, "([a-z0-9-]+)"\)', code))
+        assert shown or not saved, f"{md.name}: shows none of the figures its chapter saves {saved}"
+        assert set(shown) <= saved, f"{md.name}: figures no cell saves: {set(shown) - saved}"
