@@ -253,6 +253,10 @@ def _check_name(name):
     return str(name)
 
 
+#: The icons vtk.js's viewer links from its web site (a request off the machine).
+_VTKJS_ICON = re.compile(r"https://kitware\.github\.io/vtk-js/icon/favicon-\$\{\w+\}x\$\{\w+\}\.png")
+
+
 @contextlib.contextmanager
 def _without_vtk_wasm():
     """Make the optional import of ``trame.widgets.vtklocal`` fail while a scene is exported.
@@ -302,6 +306,9 @@ def interactive_scene(pl, name, alt, height=420):
             pl.trame.export_html(path)
         else:                                       # pyvista < 0.49
             pl.export_html(path)
+    # vtk.js adds favicons from kitware.github.io to the page: the book's own icon instead
+    path.write_text(_VTKJS_ICON.sub("../favicon.ico", path.read_text(encoding="utf-8")),
+                    encoding="utf-8")
     size = path.stat().st_size
     src = f"../scenes/{path.name}"
     return HTML(f'<div class="cagelab-scene"><iframe src="{src}" title="{html.escape(alt)}" '

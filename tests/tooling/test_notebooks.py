@@ -125,3 +125,13 @@ def test_every_exercise_has_a_box_with_its_points_and_a_hint(path):
     boxes = [(i, f, int(p)) for i, f, p in EXERCISE_BOX.findall(markdown)]
     expected = [(e.id, e.function, e.points) for e in list_exercises(modules[0], directory=implementation_dir())]
     assert boxes == expected, f"{path.name}: exercise boxes {boxes}, the module has {expected}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=_ids(NOTEBOOKS))
+def test_code_lines_fit_the_column(path):
+    """Code cells are at most 88 columns: the book's text column shows that many at 1280 px
+    without a scroll bar (the browser test checks the pages themselves)."""
+    nb = nbformat.read(path, as_version=4)
+    long = [(i, len(line)) for i, c in enumerate(nb.cells) if c.cell_type == "code"
+            for line in c.source.splitlines() if len(line) > 88]
+    assert not long, f"{path.name}: (cell, columns) wider than 88: {long}"

@@ -66,4 +66,5 @@ def test_an_interactive_scene_is_one_offline_file_shown_in_an_iframe(book_root):
     text = path.read_text()
     assert "trame_vtklocal.module.wasm" not in sys.modules     # no WebAssembly download
     assert "<script" in text and 'src="http' not in text and "src='http" not in text
+    assert "kitware.github.io/vtk-js/icon" not in text               # its icons: ours
     assert 'src="../scenes/tetra.html"' in shown.data and "&quot;tetrahedron&quot;" in shown.data
