@@ -161,10 +161,17 @@ def _gradescope(args):
 
 
 def _slides(args):
-    from cagelab.book.slides import build_all
+    from cagelab.book.slides import build_all, missing_images
     written = build_all(ROOT / "lectures", Path(args.out))
     for p in written:
         print(f"wrote {p}")
+    missing = missing_images(written)
+    if missing:
+        # The decks show the chapters' own figures, which the book build makes by
+        # executing the notebooks: decks built alone would show broken images.
+        print(f"{len(missing)} figure(s) the decks show are not built yet, e.g. {missing[0]}: "
+              "`make book` executes the chapters, makes them and builds the decks.", file=sys.stderr)
+        return 1
     return 0
 
 

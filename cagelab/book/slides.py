@@ -244,16 +244,28 @@ def copy_assets(out_dir):
         shutil.copy2(FAVICON, out_dir / "favicon.svg")
 
 
+def _local_images(html_text):
+    """The relative ``src`` of every local image in ``html_text`` (not URLs, not absolute)."""
+    return [html.unescape(src) for src in re.findall(r'<img [^>]*src="([^"]+)"', html_text)
+            if not (re.match(r"^[a-z][a-z0-9+.-]*:", src) or src.startswith("/"))]
+
+
 def _copy_images(html_text, md_dir, out_dir):
     """Copy the local images a slide refers to (relative ``src``) next to the HTML."""
-    for src in re.findall(r'<img [^>]*src="([^"]+)"', html_text):
-        if re.match(r"^[a-z][a-z0-9+.-]*:", src) or src.startswith("/"):
-            continue
-        path = (md_dir / html.unescape(src)).resolve()
+    for src in _local_images(html_text):
+        path = (md_dir / src).resolve()
         if path.is_file():
-            dst = Path(out_dir) / html.unescape(src)
+            dst = Path(out_dir) / src
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(path, dst)
+
+
+def missing_images(decks):
+    """The local images (paths) that the built decks' HTML files refer to but that do not
+    exist, e.g. chapter figures not made yet because the book was not built."""
+    return [path for deck in map(Path, decks)
+            for src in _local_images(deck.read_text(encoding="utf-8"))
+            if not (path := (deck.parent / src).resolve()).is_file()]
 
 
 def build_deck(md_path, out_dir):

@@ -155,3 +155,16 @@ def test_deck_figures_are_made_by_their_chapter():
         saved = set(re.findall(r'save_figure\(\w+, "([a-z0-9-]+)"\)', code))
         assert shown or not saved, f"{md.name}: shows none of the figures its chapter saves {saved}"
         assert set(shown) <= saved, f"{md.name}: figures no cell saves: {set(shown) - saved}"
+
+
+def test_decks_built_without_the_book_name_their_missing_figures(tmp_path):
+    """`cagelab slides` alone cannot make the chapters' figures (the book build executes the
+    notebooks that save them): the missing ones are listed, not silently broken."""
+    (tmp_path / "lectures").mkdir()
+    deck = tmp_path / "lectures" / "07_x.md"
+    deck.write_text("# A deck\n\n---\n\n![a figure](../figures/not-made.png)\n", encoding="utf-8")
+    built = slides.build_all(tmp_path / "lectures", tmp_path / "out")
+    assert slides.missing_images(built) == [(tmp_path / "figures" / "not-made.png").resolve()]
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures" / "not-made.png").write_bytes(b"\x89PNG")
+    assert slides.missing_images(built) == []
