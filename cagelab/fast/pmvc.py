@@ -58,6 +58,7 @@ from cagelab.fast.threads import numba_threads
 from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
 
 __all__ = ["positive_mean_value_coordinates_fast", "corrected_positive_mean_value_coordinates_fast",
+           "exact_positive_mean_value_coordinates_fast",
            "cube_map_directions", "RESOLUTION", "CORRECTION_RESOLUTION", "HIT_EPS"]
 
 #: The reference's default resolution and hit tolerance, repeated here (cagelab does not
@@ -804,4 +805,507 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
         W_mvc = mean_value_coordinates_fast(P, V, F, threads=threads)
         _corrected_kernel(P, V, F, edges, tri_edges, tri_sign, W_mvc, orientation, cage_scale(V), cell,
                           min(threads, len(P)), W)
+    return W
+
+
+# ----------------------------------------------------------------------------------------
+# The exact method (``solutions/pmvc.py``: exact_positive_mean_value_coordinates): no
+# sampling at all. A front triangle f is hidden in the direction omega exactly when a back
+# triangle b lies nearer along omega (the crossing just before a hidden exit is an entry).
+# Where the cones of b and f overlap, "b nearer" is the half-space omega . g > 0 of one
+# great circle, g = n_b / d_b - n_f / d_f (unit plane normals n, signed plane distances d:
+# 1 / rho = omega . n / d on either plane), so each b's shadow on f is a convex spherical
+# polygon: f's cone cut by b's three edge planes and by g. Subtracting the shadows one after
+# the other from f's cone (Sutherland-Hodgman, keeping the pieces outside each shadow)
+# leaves convex pieces; the weights of a region R of f's cone are exactly
+# M_f^-T m(R), m(R) the integral of omega over R, which for a spherical polygon is the sum
+# over its edges of angle times great-circle normal (the same edge formula as chapter 1).
+
+#: Pieces of one front triangle and corners of one piece the compiled kernel has room for;
+#: a point that needs more (none of the course's cages comes near) is computed by the
+#: sampled corrected method instead, with a warning-free fallback recorded per point.
+MAX_PIECES = 128
+MAX_CORNERS = 24
+MAX_CANDIDATES = 64
+
+#: A piece whose corners all lie within CLIP_EPS (in angle) of a shadow's great circle, on
+#: its inner side, is not split by it: slivers of that width change no weight by more than
+#: about CLIP_EPS times the triangle's solid angle.
+CLIP_EPS = 1e-14
+
+#: Edges of a piece shorter than this (radians; clipping makes such slivers near
+#: corners) are not used to separate two pieces: their great circles are mostly rounding.
+TINY_EDGE = 1e-9
+
+#: Margin of the plane tests that pick the back triangles which may hide a front one.
+PLANE_EPS = 1e-9
+
+
+@njit(**_JIT)
+def _polygon_mean_vector(Pc, k, sign, out):
+    """out (3,) += sign / 2 sum_j theta_j n_j over the k corners Pc[:k] (directions, any
+    lengths) of a convex spherical polygon: the integral of omega over it when ``sign`` is
+    the sign of its orientation (chapter 1's edge formula). Edges of zero length add
+    nothing."""
+    mx = my = mz = 0.0
+    bx, by, bz = Pc[k - 1, 0], Pc[k - 1, 1], Pc[k - 1, 2]
+    for j in range(k):
+        ax, ay, az = bx, by, bz
+        bx, by, bz = Pc[j, 0], Pc[j, 1], Pc[j, 2]
+        cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        length = math.sqrt(cx * cx + cy * cy + cz * cz)
+        if length == 0.0:
+            continue
+        scale = math.atan2(length, ax * bx + ay * by + az * bz) / length
+        mx += scale * cx
+        my += scale * cy
+        mz += scale * cz
+    out[0] += 0.5 * sign * mx
+    out[1] += 0.5 * sign * my
+    out[2] += 0.5 * sign * mz
+
+
+@njit(**_JIT)
+def _split_piece(Pc, k, h, inner, outer):
+    """Sutherland-Hodgman with the great circle of normal h (3,) on the piece Pc[:k]
+    (directions, any lengths): the part with omega . h >= 0 into ``inner``, the rest into
+    ``outer``, the piece's orientation kept. Returns (k_inner, k_outer); (k, 0) or (0, k),
+    writing nothing, when the piece lies on one side (within CLIP_EPS), (-1, -1) when a part
+    would have more than MAX_CORNERS corners."""
+    hx, hy, hz = h[0], h[1], h[2]
+    lo, hi = np.inf, -np.inf
+    for j in range(k):
+        f = Pc[j, 0] * hx + Pc[j, 1] * hy + Pc[j, 2] * hz
+        lo, hi = min(lo, f), max(hi, f)
+    if lo >= -CLIP_EPS:
+        return k, 0
+    if hi <= CLIP_EPS:
+        return 0, k
+    if k >= MAX_CORNERS - 1:
+        return -1, -1
+    ni = no = 0
+    bx, by, bz = Pc[k - 1, 0], Pc[k - 1, 1], Pc[k - 1, 2]
+    fb = bx * hx + by * hy + bz * hz
+    for j in range(k):               # the edge from corner j - 1 (a) to corner j (b)
+        ax, ay, az, fa = bx, by, bz, fb
+        bx, by, bz = Pc[j, 0], Pc[j, 1], Pc[j, 2]
+        fb = bx * hx + by * hy + bz * hz
+        if (fa >= 0.0) != (fb >= 0.0):
+            # where the chord crosses the plane: a direction of the great circle, between a and b
+            lam = fa / (fa - fb)
+            x, y, z = ax + lam * (bx - ax), ay + lam * (by - ay), az + lam * (bz - az)
+            inner[ni, 0], inner[ni, 1], inner[ni, 2] = x, y, z
+            outer[no, 0], outer[no, 1], outer[no, 2] = x, y, z
+            ni += 1
+            no += 1
+        if fb >= 0.0:
+            inner[ni, 0], inner[ni, 1], inner[ni, 2] = bx, by, bz
+            ni += 1
+        else:
+            outer[no, 0], outer[no, 1], outer[no, 2] = bx, by, bz
+            no += 1
+    return ni, no
+
+
+@njit(**_JIT)
+def _copy_piece(src, k, dst, counts, side, at):
+    """dst[at, :k] = src[:k] (or dst[:k] when dst is 2-d), counts[side, at] = k."""
+    if dst.ndim == 3:
+        for c in range(k):
+            for x in range(3):
+                dst[at, c, x] = src[c, x]
+        counts[side, at] = k
+    else:
+        for c in range(k):
+            for x in range(3):
+                dst[c, x] = src[c, x]
+
+
+@njit(**_JIT)
+def _outside_a_half_space(P, k, g, G):
+    """Whether the piece P[:k] lies outside (within CLIP_EPS) the great circle g (3,) or
+    one of the three G (3, 3): then it cannot meet the shadow they bound."""
+    for s in range(4):
+        h = g if s == 0 else G[s - 1]
+        outside = True
+        for j in range(k):
+            if _dot3(P[j], h) > CLIP_EPS:
+                outside = False
+                break
+        if outside:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _nearer_somewhere(Uv, F, j, gx, gy, gz):
+    """Whether a corner of triangle j has omega . g > CLIP_EPS."""
+    for c in range(3):
+        v = F[j, c]
+        if Uv[v, 0] * gx + Uv[v, 1] * gy + Uv[v, 2] * gz > CLIP_EPS:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _corners_outside(Uv, F, j, G):
+    """Whether the corners of triangle j all lie outside one of the great circles G (3, 3)."""
+    for e in range(3):
+        outside = True
+        for c in range(3):
+            if _dot3(Uv[F[j, c]], G[e]) > CLIP_EPS:
+                outside = False
+                break
+        if outside:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _may_hide(Uv, F, b, f, gx, gy, gz, G):
+    """Cheap tests that the back triangle b can hide part of the front triangle f (unit
+    corner directions Uv[F[.]]): "b nearer" (omega . g > 0) somewhere on each of them, and
+    neither lying outside an edge plane of the other (G (t, 3, 3))."""
+    return (_nearer_somewhere(Uv, F, f, gx, gy, gz) and _nearer_somewhere(Uv, F, b, gx, gy, gz)
+            and not _corners_outside(Uv, F, f, G[b]) and not _corners_outside(Uv, F, b, G[f]))
+
+
+@njit(**_JIT)
+def _shadows(f, cands, count, Uv, F, Gb, H, shadow, counts, inner, outer):
+    """Each candidate's shadow on the front triangle f: f's cone cut by the four
+    half-spaces of ``cands[q]`` (``H[q]`` and ``Gb[cands[q]]``, see :func:`_hidden_part`);
+    the non-empty ones into shadow[:s], their corner counts into counts[0, :s]. Returns s,
+    or -1 when the scratch is too small."""
+    found = 0
+    for q in range(count):
+        b = cands[q]
+        for c in range(3):
+            for x in range(3):
+                shadow[found, c, x] = Uv[F[f, c], x]
+        k = 3
+        for side in range(4):
+            ki, ko = _split_piece(shadow[found], k, H[q] if side == 0 else Gb[b, side - 1], inner, outer)
+            if ki < 0:
+                return -1
+            if ki == 0:
+                k = 0
+                break
+            if ko > 0:
+                for c in range(ki):
+                    for x in range(3):
+                        shadow[found, c, x] = inner[c, x]
+                k = ki
+        if k > 0:
+            if found + 1 >= MAX_PIECES:
+                return -1
+            counts[0, found] = k
+            found += 1
+    return found
+
+
+@njit(**_JIT)
+def _separated(A, ka, B, kb, sign):
+    """Whether an edge's great circle of the convex piece A[:ka] (orientation ``sign``)
+    has all of B[:kb] on its outer side, up to CLIP_EPS: then the two do not overlap (they
+    may share an edge)."""
+    for j in range(ka):
+        a, b = A[j], A[(j + 1) % ka]
+        nx, ny, nz = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+        length = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if length < TINY_EDGE:        # its great circle is rounding noise: no test
+            continue
+        outside = True
+        for i in range(kb):
+            if sign * (nx * B[i, 0] + ny * B[i, 1] + nz * B[i, 2]) > CLIP_EPS * length:
+                outside = False
+                break
+        if outside:
+            return True
+    return False
+
+
+@njit(**_JIT)
+def _shadows_overlap(shadow, counts, n, sign):
+    """Whether two of the convex pieces shadow[:n] (corner counts counts[0, :n]) overlap."""
+    for i in range(n):
+        for j in range(i + 1, n):
+            ki, kj = counts[0, i], counts[0, j]
+            if not (_separated(shadow[i], ki, shadow[j], kj, sign) or _separated(shadow[j], kj, shadow[i], ki, sign)):
+                return True
+    return False
+
+
+@njit(**_JIT)
+def _hidden_part(f, cands, count, Uv, F, Gb, H, sign, pieces, corners, other, counts, inner, outer, m_hidden):
+    """The integral of omega over the part of front triangle f hidden by the back
+    triangles ``cands[:count]``, into m_hidden (3,). Gb (t, 3, 3): the triangles' unit
+    inward edge normals; H (count, 3): the unit normal of each candidate's great circle
+    "b nearer than f". Scratch: pieces, other (MAX_PIECES, MAX_CORNERS, 3), counts (2,
+    MAX_PIECES), inner, outer (MAX_CORNERS, 3). Returns the number of visible pieces left
+    (0: f is wholly hidden), or -1 when the scratch is too small."""
+    for c in range(3):
+        for x in range(3):
+            pieces[0, c, x] = Uv[F[f, c], x]
+    counts[0, 0] = 3
+    n = 1
+    cur, nxt = pieces, other
+    side = 0
+    for q in range(count):
+        b = cands[q]
+        out = 0
+        for p in range(n):
+            k = counts[side, p]
+            P = cur[p]
+            if _outside_a_half_space(P, k, H[q], Gb[b]):
+                hidden = False
+            else:
+                # Walk the shadow's four half-spaces: the part outside each one stays visible,
+                # the part inside all four is hidden.
+                hidden = True
+                mark = out
+                for s in range(4):
+                    ki, ko = _split_piece(P, k, H[q] if s == 0 else Gb[b, s - 1], inner, outer)
+                    if ki < 0 or out + 1 >= MAX_PIECES:
+                        return -1
+                    if ki == 0:           # outside the shadow after all: no fragments
+                        hidden = False
+                        out = mark
+                        break
+                    if ko > 0:
+                        _copy_piece(outer, ko, nxt, counts, 1 - side, out)
+                        out += 1
+                        _copy_piece(inner, ki, corners, counts, 1 - side, MAX_PIECES - 1)
+                        P, k = corners, ki
+            if hidden:
+                _polygon_mean_vector(P, k, sign, m_hidden)
+            else:                         # the piece stays visible, whole
+                if out >= MAX_PIECES:
+                    return -1
+                _copy_piece(cur[p], counts[side, p], nxt, counts, 1 - side, out)
+                out += 1
+        cur, nxt = nxt, cur
+        side = 1 - side
+        n = out
+        if n == 0:
+            break
+    return n
+
+
+@njit(**_JIT)
+def _candidates(F, Uv, Nt, s, backs):
+    """For every front triangle, the back triangles s.backs[:backs] that may hide part of
+    it: s.fronts[:k] the fronts, s.ncand[i] how many backs may hide s.fronts[i], which
+    (s.cands[i]) and the unit normals of their great circles "b nearer" (s.H[i]). The
+    bounding-cone test runs over all fronts at once per back (a loop that vectorises), the
+    finer tests (:func:`_may_hide`) only where the cones meet. Returns k, or -1 when a
+    front has more than MAX_CANDIDATES candidates."""
+    k = 0
+    for j in range(F.shape[0]):
+        if s.facing[j] > 0:
+            s.fronts[k] = j
+            s.ax[0, k], s.ax[1, k], s.ax[2, k] = s.axis[j, 0], s.axis[j, 1], s.axis[j, 2]
+            s.ax[3, k], s.ax[4, k] = s.cs[j, 0], s.cs[j, 1]
+            s.ncand[k] = 0
+            k += 1
+    fx, fy, fz, fc, fs = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4]
+    meet = s.meet
+    for q in range(backs):
+        b = s.backs[q]
+        bx, by, bz, bc, bs = s.axis[b, 0], s.axis[b, 1], s.axis[b, 2], s.cs[b, 0], s.cs[b, 1]
+        for i in range(k):            # the cones meet (half-angles adding up to pi or more: always)
+            meet[i] = (fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)
+        for i in range(k):
+            if not meet[i]:
+                continue
+            f = s.fronts[i]
+            gx, gy, gz = s.nd[b, 0] - s.nd[f, 0], s.nd[b, 1] - s.nd[f, 1], s.nd[b, 2] - s.nd[f, 2]
+            length = math.sqrt(gx * gx + gy * gy + gz * gz)
+            if length == 0.0:
+                continue
+            gx, gy, gz = gx / length, gy / length, gz / length
+            if not _may_hide(Uv, F, b, f, gx, gy, gz, s.G):
+                continue
+            n = s.ncand[i]
+            if n >= MAX_CANDIDATES:
+                return -1
+            s.cands[i, n] = b
+            s.H[i, n, 0], s.H[i, n, 1], s.H[i, n, 2] = gx, gy, gz
+            s.ncand[i] = n + 1
+    return k
+
+
+@njit(**_JIT)
+def _exact_point(o, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, row):
+    """One point's exact PMVC into row (m,); returns False when the scratch ``s`` was too
+    small (the caller then uses the sampled method for this point).
+
+    Nt (t, 3) unit outward normals of the triangles' planes, ct (t,) their offsets
+    (``x . Nt = ct`` on the plane)."""
+    t, nv = F.shape[0], V.shape[0]
+    Wv, Uv = s.Wv, s.Uv
+    _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
+    _edge_quantities(Uv, edges, s.theta, s.sin_t, s.normal)
+    backs = 0
+    for j in range(t):
+        det = tri_sign[j, 0] * _dot3(Uv[F[j, 0]], s.normal[tri_edges[j, 0]])   # det[u0, u1, u2]
+        s.dist[j] = ct[j] - _dot3(Nt[j], o)                                        # > 0 front
+        facing = 1 if orientation * det > IN_PLANE_EPS else (-1 if orientation * det < -IN_PLANE_EPS else 0)
+        if facing * s.dist[j] <= 0.0:  # seen edge-on (det and plane disagree: rounding)
+            facing = 0
+        s.facing[j] = facing
+        if facing == 0:
+            continue
+        for x in range(3):            # 1 / rho = omega . nd on the triangle's plane
+            s.nd[j, x] = Nt[j, x] / s.dist[j]
+        sign = 1.0 if det > 0 else -1.0
+        m = s.mt[j]
+        m[0] = m[1] = m[2] = 0.0
+        for i in range(3):            # edge opposite corner i: u_{i+1} x u_{i-1} = tri_sign normal
+            e = tri_edges[j, i]
+            scale = sign * tri_sign[j, i] / s.sin_t[e]
+            for x in range(3):
+                m[x] += 0.5 * scale * s.theta[e] * s.normal[e, x]
+                # unit inward normals of the edge planes, in the order (0 1), (1 2), (2 0)
+                s.G[j, (i + 2) % 3, x] = scale * s.normal[e, x]
+        s.cs[j, 0], s.cs[j, 1] = _cone(Uv, F[j, 0], F[j, 1], F[j, 2], s.axis[j])
+        if facing < 0:
+            s.backs[backs] = j
+            backs += 1
+    for v in range(nv):
+        row[v] = 0.0
+    fronts = _candidates(F, Uv, Nt, s, backs)
+    if fronts < 0:
+        return False
+    for i in range(fronts):
+        f = s.fronts[i]
+        count = s.ncand[i]
+        a, b, c = Wv[F[f, 0]], Wv[F[f, 1]], Wv[F[f, 2]]
+        m = s.m
+        m[0], m[1], m[2] = s.mt[f, 0], s.mt[f, 1], s.mt[f, 2]
+        if count > 0:
+            mh = s.mh
+            mh[0] = mh[1] = mh[2] = 0.0
+            sign = 1.0 if orientation > 0 else -1.0      # det[u0, u1, u2] of a front: orientation
+            # Usually the shadows on f do not overlap (that takes a ray through two back
+            # triangles before f): then the hidden part is their sum, one clip each.
+            shadows = _shadows(f, s.cands[i], count, Uv, F, s.G, s.H[i], s.pieces, s.counts, s.inner, s.outer)
+            if shadows < 0:
+                return False
+            if _shadows_overlap(s.pieces, s.counts, shadows, sign):
+                left = _hidden_part(f, s.cands[i], count, Uv, F, s.G, s.H[i], sign, s.pieces, s.corners, s.other,
+                                    s.counts, s.inner, s.outer, mh)
+                if left < 0:
+                    return False
+                if left == 0:
+                    continue                              # wholly hidden: no weight
+            else:
+                for q in range(shadows):
+                    _polygon_mean_vector(s.pieces[q], s.counts[0, q], sign, mh)
+            for x in range(3):
+                m[x] -= mh[x]
+        triple = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
+            + a[2] * (b[0] * c[1] - b[1] * c[0])
+        # M^-T m by the cofactors (rows b x c, c x a, a x b over det M): >= 0 for m in f's cone
+        w0 = ((b[1] * c[2] - b[2] * c[1]) * m[0] + (b[2] * c[0] - b[0] * c[2]) * m[1]
+              + (b[0] * c[1] - b[1] * c[0]) * m[2]) / triple
+        w1 = ((c[1] * a[2] - c[2] * a[1]) * m[0] + (c[2] * a[0] - c[0] * a[2]) * m[1]
+              + (c[0] * a[1] - c[1] * a[0]) * m[2]) / triple
+        w2 = ((a[1] * b[2] - a[2] * b[1]) * m[0] + (a[2] * b[0] - a[0] * b[2]) * m[1]
+              + (a[0] * b[1] - a[1] * b[0]) * m[2]) / triple
+        row[F[f, 0]] += max(w0, 0.0)
+        row[F[f, 1]] += max(w1, 0.0)
+        row[F[f, 2]] += max(w2, 0.0)
+    if backs > 0:
+        # The pieces tile the visible directions up to rounding; restore sum w_i (v_i - o) = 0.
+        for v in range(nv):
+            for x in range(3):
+                s.Xs[v, x] = Wv[v, x] / size
+        _restore_linear_precision(row, s.Xs)
+    total = 0.0
+    for v in range(nv):
+        total += row[v]
+    for v in range(nv):
+        row[v] /= total
+    return True
+
+
+_ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs backs cands H "
+                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd")
+
+
+@njit(**_JIT)
+def _exact_scratch(nv, t, e):
+    """Scratch for one thread of the exact kernel: per vertex Wv, Uv, Xs (m, 3), dv (m,);
+    per edge theta, sin_t (e,), normal (e, 3); per triangle facing, dist, backs, cands (t,),
+    mean vector mt (t, 3), edge normals G (t, 3, 3), cone axis (t, 3) and cs (t, 2),
+    shadow normals H (t, 3); the pieces of one front triangle."""
+    return _ExactScratch(np.empty((nv, 3)), np.empty((nv, 3)), np.empty(nv), np.empty(e), np.empty(e),
+                         np.empty((e, 3)), np.empty(t, dtype=np.int64), np.empty(t), np.empty((t, 3)),
+                         np.empty((t, 3, 3)), np.empty((t, 3)), np.empty((t, 2)), np.empty(t, dtype=np.int64),
+                         np.empty((t, MAX_CANDIDATES), dtype=np.int64), np.empty((t, MAX_CANDIDATES, 3)),
+                         np.empty(3), np.empty(3),
+                         np.empty((nv, 3)), np.empty((MAX_PIECES, MAX_CORNERS, 3)),
+                         np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
+                         np.empty((2, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
+                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((5, t)),
+                         np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)))
+
+
+@njit(parallel=True, **_JIT)
+def _exact_kernel(P, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok):
+    """Fill W (n, m) and ok (n,) (False: the point needs the fallback); each thread takes
+    a contiguous share of the points P (n, 3)."""
+    n, nv, t = P.shape[0], V.shape[0], F.shape[0]
+    for k in prange(workers):
+        s = _exact_scratch(nv, t, edges.shape[0])
+        for p in range(k * n // workers, (k + 1) * n // workers):
+            ok[p] = _exact_point(P[p], V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, W[p])
+
+
+def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
+    """Positive mean value coordinates without sampling, compiled: the visible part of
+    every front triangle as convex spherical pieces, weighted in closed form.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+    threads : int, optional
+        Number of threads; the result does not depend on it.
+
+    Returns
+    -------
+    W : (n, m) float64
+        Non-negative; rows sum to one and ``W @ V`` reproduces ``P``; exact up to rounding
+        (a point whose hidden parts need more than MAX_PIECES pieces per triangle is
+        computed by the sampled ``corrected_positive_mean_value_coordinates_fast``).
+
+    Raises
+    ------
+    CageError
+        As ``positive_mean_value_coordinates_fast``.
+    ValueError
+        For a number of threads out of range.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    require_inside(P, V, F, "Positive mean value coordinates")
+    W = np.empty((len(P), len(V)))
+    if len(P) == 0:
+        return W
+    orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
+    N = orientation * np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    c = np.einsum("tx,tx->t", N, V[F[:, 0]])
+    edges, tri_edges, tri_sign = cage_edges(F)
+    ok = np.empty(len(P), dtype=np.bool_)
+    with numba_threads(threads) as threads:
+        _exact_kernel(P, V, F, edges, tri_edges, tri_sign, np.ascontiguousarray(N), c, orientation,
+                      cage_scale(V), min(threads, len(P)), W, ok)
+        if not ok.all():
+            W[~ok] = corrected_positive_mean_value_coordinates_fast(P[~ok], V, F, threads=threads)
     return W
