@@ -866,13 +866,12 @@ def _polygon_mean_vector(Pc, k, sign, out):
 
 
 @njit(**_JIT)
-def _split_piece(Pc, k, h, inner, outer):
-    """Sutherland-Hodgman with the great circle of normal h (3,) on the piece Pc[:k]
+def _split_piece(Pc, k, hx, hy, hz, inner, outer):
+    """Sutherland-Hodgman with the great circle of normal h = (hx, hy, hz) on the piece Pc[:k]
     (directions, any lengths): the part with omega . h >= 0 into ``inner``, the rest into
     ``outer``, the piece's orientation kept. Returns (k_inner, k_outer); (k, 0) or (0, k),
     writing nothing, when the piece lies on one side (within CLIP_EPS), (-1, -1) when a part
     would have more than MAX_CORNERS corners."""
-    hx, hy, hz = h[0], h[1], h[2]
     lo, hi = np.inf, -np.inf
     for j in range(k):
         f = Pc[j, 0] * hx + Pc[j, 1] * hy + Pc[j, 2] * hz
@@ -938,53 +937,56 @@ def _outside_a_half_space(P, k, g, G):
 
 
 @njit(**_JIT)
-def _nearer_somewhere(Uv, F, j, gx, gy, gz):
-    """Whether a corner of triangle j has omega . g > CLIP_EPS."""
+def _corners(Uv, F, j, C):
+    """C (3, 3): the unit directions of triangle j's corners."""
     for c in range(3):
         v = F[j, c]
-        if Uv[v, 0] * gx + Uv[v, 1] * gy + Uv[v, 2] * gz > CLIP_EPS:
-            return True
-    return False
+        C[c, 0], C[c, 1], C[c, 2] = Uv[v, 0], Uv[v, 1], Uv[v, 2]
 
 
 @njit(**_JIT)
-def _corners_outside(Uv, F, j, G):
-    """Whether the corners of triangle j all lie outside one of the great circles G (3, 3)."""
+def _outside(C, hx, hy, hz):
+    """Whether the three directions C (3, 3) all have omega . h <= CLIP_EPS."""
+    return (C[0, 0] * hx + C[0, 1] * hy + C[0, 2] * hz <= CLIP_EPS
+            and C[1, 0] * hx + C[1, 1] * hy + C[1, 2] * hz <= CLIP_EPS
+            and C[2, 0] * hx + C[2, 1] * hy + C[2, 2] * hz <= CLIP_EPS)
+
+
+@njit(**_JIT)
+def _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
+    """Cheap tests that the back triangle b (unit corners Cb (3, 3)) can hide part of the
+    front triangle f (Cf): "b nearer" (omega . g > 0) somewhere on each of them, and
+    neither lying outside an edge plane of the other (G (t, 3, 3): inward edge normals)."""
+    if _outside(Cf, gx, gy, gz) or _outside(Cb, gx, gy, gz):
+        return False
     for e in range(3):
-        outside = True
-        for c in range(3):
-            if _dot3(Uv[F[j, c]], G[e]) > CLIP_EPS:
-                outside = False
-                break
-        if outside:
-            return True
-    return False
+        if _outside(Cf, G[b, e, 0], G[b, e, 1], G[b, e, 2]) or _outside(Cb, G[f, e, 0], G[f, e, 1], G[f, e, 2]):
+            return False
+    return True
 
 
 @njit(**_JIT)
-def _may_hide(Uv, F, b, f, gx, gy, gz, G):
-    """Cheap tests that the back triangle b can hide part of the front triangle f (unit
-    corner directions Uv[F[.]]): "b nearer" (omega . g > 0) somewhere on each of them, and
-    neither lying outside an edge plane of the other (G (t, 3, 3))."""
-    return (_nearer_somewhere(Uv, F, f, gx, gy, gz) and _nearer_somewhere(Uv, F, b, gx, gy, gz)
-            and not _corners_outside(Uv, F, f, G[b]) and not _corners_outside(Uv, F, b, G[f]))
-
-
-@njit(**_JIT)
-def _shadows(f, cands, count, Uv, F, Gb, H, shadow, counts, inner, outer):
-    """Each candidate's shadow on the front triangle f: f's cone cut by the four
-    half-spaces of ``cands[q]`` (``H[q]`` and ``Gb[cands[q]]``, see :func:`_hidden_part`);
-    the non-empty ones into shadow[:s], their corner counts into counts[0, :s]. Returns s,
+def _shadows(f, i, cands, count, Uv, F, Gb, H, shadow, counts, corners, inner, outer):
+    """Each candidate's shadow on the front triangle f (the i-th front): f's cone cut by
+    the four half-spaces of ``cands[i, q]`` (``H[i, q]`` and ``Gb[cands[i, q]]``, see
+    :func:`_hidden_part`);
+    the non-empty ones into shadow[:s], their corner counts into counts[0, :s] and the back
+    triangles that cast them into counts[1, :s]. Returns s,
     or -1 when the scratch is too small."""
     found = 0
+    P = corners
     for q in range(count):
-        b = cands[q]
+        b = cands[i, q]
         for c in range(3):
             for x in range(3):
-                shadow[found, c, x] = Uv[F[f, c], x]
+                P[c, x] = Uv[F[f, c], x]
         k = 3
         for side in range(4):
-            ki, ko = _split_piece(shadow[found], k, H[q] if side == 0 else Gb[b, side - 1], inner, outer)
+            if side == 0:
+                hx, hy, hz = H[i, q, 0], H[i, q, 1], H[i, q, 2]
+            else:
+                hx, hy, hz = Gb[b, side - 1, 0], Gb[b, side - 1, 1], Gb[b, side - 1, 2]
+            ki, ko = _split_piece(P, k, hx, hy, hz, inner, outer)
             if ki < 0:
                 return -1
             if ki == 0:
@@ -993,12 +995,16 @@ def _shadows(f, cands, count, Uv, F, Gb, H, shadow, counts, inner, outer):
             if ko > 0:
                 for c in range(ki):
                     for x in range(3):
-                        shadow[found, c, x] = inner[c, x]
+                        P[c, x] = inner[c, x]
                 k = ki
         if k > 0:
             if found + 1 >= MAX_PIECES:
                 return -1
+            for c in range(k):
+                for x in range(3):
+                    shadow[found, c, x] = P[c, x]
             counts[0, found] = k
+            counts[1, found] = b
             found += 1
     return found
 
@@ -1025,10 +1031,19 @@ def _separated(A, ka, B, kb, sign):
 
 
 @njit(**_JIT)
-def _shadows_overlap(shadow, counts, n, sign):
-    """Whether two of the convex pieces shadow[:n] (corner counts counts[0, :n]) overlap."""
+def _shadows_overlap(shadow, counts, n, sign, adjacent, axis, cs):
+    """Whether two of the convex pieces shadow[:n] (corner counts counts[0, :n], cast by
+    the back triangles counts[1, :n]) overlap. Two back triangles that share an edge
+    (``adjacent`` (t, 3): each triangle's neighbours) lie on either side of its great
+    circle, and two whose bounding cones (axis, cs) do not meet are apart: their shadows
+    need no test."""
     for i in range(n):
         for j in range(i + 1, n):
+            b1, b2 = counts[1, i], counts[1, j]
+            if adjacent[b1, 0] == b2 or adjacent[b1, 1] == b2 or adjacent[b1, 2] == b2:
+                continue
+            if not _cones_meet(axis[b1], cs[b1, 0], cs[b1, 1], axis[b2], cs[b2, 0], cs[b2, 1]):
+                continue
             ki, kj = counts[0, i], counts[0, j]
             if not (_separated(shadow[i], ki, shadow[j], kj, sign) or _separated(shadow[j], kj, shadow[i], ki, sign)):
                 return True
@@ -1064,7 +1079,8 @@ def _hidden_part(f, cands, count, Uv, F, Gb, H, sign, pieces, corners, other, co
                 hidden = True
                 mark = out
                 for s in range(4):
-                    ki, ko = _split_piece(P, k, H[q] if s == 0 else Gb[b, s - 1], inner, outer)
+                    h = H[q] if s == 0 else Gb[b, s - 1]
+                    ki, ko = _split_piece(P, k, h[0], h[1], h[2], inner, outer)
                     if ki < 0 or out + 1 >= MAX_PIECES:
                         return -1
                     if ki == 0:           # outside the shadow after all: no fragments
@@ -1105,42 +1121,53 @@ def _candidates(F, Uv, Nt, s, backs):
             s.fronts[k] = j
             s.ax[0, k], s.ax[1, k], s.ax[2, k] = s.axis[j, 0], s.axis[j, 1], s.axis[j, 2]
             s.ax[3, k], s.ax[4, k] = s.cs[j, 0], s.cs[j, 1]
+            s.fc3[0, k], s.fc3[1, k], s.fc3[2, k] = F[j, 0], F[j, 1], F[j, 2]
             s.ncand[k] = 0
             k += 1
     fx, fy, fz, fc, fs = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4]
-    meet = s.meet
+    meet, fronts, nd, G, ncand, cands, H = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H
+    Cb, Cf, beyond, Wv = s.Cb, s.Cf, s.beyond, s.Wv
+    c0, c1, c2 = s.fc3[0], s.fc3[1], s.fc3[2]
     for q in range(backs):
         b = s.backs[q]
         bx, by, bz, bc, bs = s.axis[b, 0], s.axis[b, 1], s.axis[b, 2], s.cs[b, 0], s.cs[b, 1]
+        _corners(Uv, F, b, Cb)
+        # 1 / rho on b's plane at each vertex's direction: above 1, the vertex lies beyond it
+        nbx, nby, nbz = nd[b, 0], nd[b, 1], nd[b, 2]
+        for v in range(Wv.shape[0]):
+            beyond[v] = Wv[v, 0] * nbx + Wv[v, 1] * nby + Wv[v, 2] * nbz > 1.0 + PLANE_EPS
         for i in range(k):            # the cones meet (half-angles adding up to pi or more: always)
-            meet[i] = (fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)
+            meet[i] = ((fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)) \
+                & (beyond[c0[i]] | beyond[c1[i]] | beyond[c2[i]])
         for i in range(k):
             if not meet[i]:
                 continue
-            f = s.fronts[i]
-            gx, gy, gz = s.nd[b, 0] - s.nd[f, 0], s.nd[b, 1] - s.nd[f, 1], s.nd[b, 2] - s.nd[f, 2]
+            f = fronts[i]
+            gx, gy, gz = nd[b, 0] - nd[f, 0], nd[b, 1] - nd[f, 1], nd[b, 2] - nd[f, 2]
             length = math.sqrt(gx * gx + gy * gy + gz * gz)
             if length == 0.0:
                 continue
             gx, gy, gz = gx / length, gy / length, gz / length
-            if not _may_hide(Uv, F, b, f, gx, gy, gz, s.G):
+            _corners(Uv, F, f, Cf)
+            if not _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
                 continue
-            n = s.ncand[i]
+            n = ncand[i]
             if n >= MAX_CANDIDATES:
                 return -1
-            s.cands[i, n] = b
-            s.H[i, n, 0], s.H[i, n, 1], s.H[i, n, 2] = gx, gy, gz
-            s.ncand[i] = n + 1
+            cands[i, n] = b
+            H[i, n, 0], H[i, n, 1], H[i, n, 2] = gx, gy, gz
+            ncand[i] = n + 1
     return k
 
 
 @njit(**_JIT)
-def _exact_point(o, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, row):
+def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, row):
     """One point's exact PMVC into row (m,); returns False when the scratch ``s`` was too
     small (the caller then uses the sampled method for this point).
 
-    Nt (t, 3) unit outward normals of the triangles' planes, ct (t,) their offsets
-    (``x . Nt = ct`` on the plane)."""
+    adjacent (t, 3): the triangles across each triangle's edges; Nt (t, 3) unit outward
+    normals of the triangles' planes, ct (t,) their offsets (``x . Nt = ct`` on the
+    plane)."""
     t, nv = F.shape[0], V.shape[0]
     Wv, Uv = s.Wv, s.Uv
     _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
@@ -1188,10 +1215,10 @@ def _exact_point(o, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size,
             sign = 1.0 if orientation > 0 else -1.0      # det[u0, u1, u2] of a front: orientation
             # Usually the shadows on f do not overlap (that takes a ray through two back
             # triangles before f): then the hidden part is their sum, one clip each.
-            shadows = _shadows(f, s.cands[i], count, Uv, F, s.G, s.H[i], s.pieces, s.counts, s.inner, s.outer)
+            shadows = _shadows(f, i, s.cands, count, Uv, F, s.G, s.H, s.pieces, s.counts, s.corners, s.inner, s.outer)
             if shadows < 0:
                 return False
-            if _shadows_overlap(s.pieces, s.counts, shadows, sign):
+            if _shadows_overlap(s.pieces, s.counts, shadows, sign, adjacent, s.axis, s.cs):
                 left = _hidden_part(f, s.cands[i], count, Uv, F, s.G, s.H[i], sign, s.pieces, s.corners, s.other,
                                     s.counts, s.inner, s.outer, mh)
                 if left < 0:
@@ -1230,7 +1257,7 @@ def _exact_point(o, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size,
 
 
 _ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs backs cands H "
-                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd")
+                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb Cf fc3 beyond")
 
 
 @njit(**_JIT)
@@ -1248,18 +1275,35 @@ def _exact_scratch(nv, t, e):
                          np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
                          np.empty((2, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
                          np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((5, t)),
-                         np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)))
+                         np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)),
+                         np.empty((3, 3)), np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
+                         np.empty(nv, dtype=np.bool_))
 
 
 @njit(parallel=True, **_JIT)
-def _exact_kernel(P, V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok):
+def _exact_kernel(P, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok):
     """Fill W (n, m) and ok (n,) (False: the point needs the fallback); each thread takes
     a contiguous share of the points P (n, 3)."""
     n, nv, t = P.shape[0], V.shape[0], F.shape[0]
     for k in prange(workers):
         s = _exact_scratch(nv, t, edges.shape[0])
         for p in range(k * n // workers, (k + 1) * n // workers):
-            ok[p] = _exact_point(P[p], V, F, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, W[p])
+            ok[p] = _exact_point(P[p], V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, W[p])
+
+
+def triangle_neighbours(F):
+    """(t, 3) int64: for each triangle of the closed manifold cage F (t, 3), the triangles
+    across its three edges."""
+    F = np.asarray(F, dtype=np.int64)
+    ends = np.sort(np.stack([F, np.roll(F, -1, axis=1)], axis=-1), axis=-1).reshape(-1, 2)
+    _, edge = np.unique(ends, axis=0, return_inverse=True)
+    edge = edge.ravel()
+    owner = np.repeat(np.arange(len(F)), 3)
+    order = np.argsort(edge, kind="stable")          # each edge twice (closed manifold)
+    first, second = order[0::2], order[1::2]
+    across = np.empty(3 * len(F), dtype=np.int64)
+    across[first], across[second] = owner[second], owner[first]
+    return across.reshape(-1, 3)
 
 
 def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
@@ -1304,7 +1348,7 @@ def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
     edges, tri_edges, tri_sign = cage_edges(F)
     ok = np.empty(len(P), dtype=np.bool_)
     with numba_threads(threads) as threads:
-        _exact_kernel(P, V, F, edges, tri_edges, tri_sign, np.ascontiguousarray(N), c, orientation,
+        _exact_kernel(P, V, F, triangle_neighbours(F), edges, tri_edges, tri_sign, np.ascontiguousarray(N), c, orientation,
                       cage_scale(V), min(threads, len(P)), W, ok)
         if not ok.all():
             W[~ok] = corrected_positive_mean_value_coordinates_fast(P[~ok], V, F, threads=threads)
