@@ -955,9 +955,13 @@ def _outside(C, hx, hy, hz):
 @njit(**_JIT)
 def _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
     """Cheap tests that the back triangle b (unit corners Cb (3, 3)) can hide part of the
-    front triangle f (Cf): "b nearer" (omega . g > 0) somewhere on each of them, and
-    neither lying outside an edge plane of the other (G (t, 3, 3): inward edge normals)."""
-    if _outside(Cf, gx, gy, gz) or _outside(Cb, gx, gy, gz):
+    front triangle f (Cf): "b nearer" (omega . g > 0, g of any length) somewhere on each of
+    them, and neither lying outside an edge plane of the other (G (t, 3, 3): inward edge
+    normals)."""
+    length = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if length == 0.0:
+        return False
+    if _outside(Cf, gx / length, gy / length, gz / length) or _outside(Cb, gx / length, gy / length, gz / length):
         return False
     for e in range(3):
         if _outside(Cf, G[b, e, 0], G[b, e, 1], G[b, e, 2]) or _outside(Cb, G[f, e, 0], G[f, e, 1], G[f, e, 2]):
@@ -1122,9 +1126,10 @@ def _candidates(F, Uv, Nt, s, backs):
             s.ax[0, k], s.ax[1, k], s.ax[2, k] = s.axis[j, 0], s.axis[j, 1], s.axis[j, 2]
             s.ax[3, k], s.ax[4, k] = s.cs[j, 0], s.cs[j, 1]
             s.fc3[0, k], s.fc3[1, k], s.fc3[2, k] = F[j, 0], F[j, 1], F[j, 2]
+            s.ax[5, k], s.ax[6, k], s.ax[7, k] = s.nd[j, 0], s.nd[j, 1], s.nd[j, 2]
             s.ncand[k] = 0
             k += 1
-    fx, fy, fz, fc, fs = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4]
+    fx, fy, fz, fc, fs, nfx, nfy, nfz = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4], s.ax[5], s.ax[6], s.ax[7]
     meet, fronts, nd, G, ncand, cands, H = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H
     Cb, Cf, beyond, Wv = s.Cb, s.Cf, s.beyond, s.Wv
     c0, c1, c2 = s.fc3[0], s.fc3[1], s.fc3[2]
@@ -1134,28 +1139,32 @@ def _candidates(F, Uv, Nt, s, backs):
         _corners(Uv, F, b, Cb)
         # 1 / rho on b's plane at each vertex's direction: above 1, the vertex lies beyond it
         nbx, nby, nbz = nd[b, 0], nd[b, 1], nd[b, 2]
+        # and b's corners: one below 1 on f's plane lies in front of it
+        wx0, wy0, wz0 = Wv[F[b, 0], 0], Wv[F[b, 0], 1], Wv[F[b, 0], 2]
+        wx1, wy1, wz1 = Wv[F[b, 1], 0], Wv[F[b, 1], 1], Wv[F[b, 1], 2]
+        wx2, wy2, wz2 = Wv[F[b, 2], 0], Wv[F[b, 2], 1], Wv[F[b, 2], 2]
         for v in range(Wv.shape[0]):
             beyond[v] = Wv[v, 0] * nbx + Wv[v, 1] * nby + Wv[v, 2] * nbz > 1.0 + PLANE_EPS
         for i in range(k):            # the cones meet (half-angles adding up to pi or more: always)
             meet[i] = ((fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)) \
-                & (beyond[c0[i]] | beyond[c1[i]] | beyond[c2[i]])
+                & (beyond[c0[i]] | beyond[c1[i]] | beyond[c2[i]]) \
+                & ((wx0 * nfx[i] + wy0 * nfy[i] + wz0 * nfz[i] < 1.0 - PLANE_EPS)
+                   | (wx1 * nfx[i] + wy1 * nfy[i] + wz1 * nfz[i] < 1.0 - PLANE_EPS)
+                   | (wx2 * nfx[i] + wy2 * nfy[i] + wz2 * nfz[i] < 1.0 - PLANE_EPS))
         for i in range(k):
             if not meet[i]:
                 continue
             f = fronts[i]
             gx, gy, gz = nd[b, 0] - nd[f, 0], nd[b, 1] - nd[f, 1], nd[b, 2] - nd[f, 2]
-            length = math.sqrt(gx * gx + gy * gy + gz * gz)
-            if length == 0.0:
-                continue
-            gx, gy, gz = gx / length, gy / length, gz / length
             _corners(Uv, F, f, Cf)
             if not _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
                 continue
+            length = math.sqrt(gx * gx + gy * gy + gz * gz)
             n = ncand[i]
             if n >= MAX_CANDIDATES:
                 return -1
             cands[i, n] = b
-            H[i, n, 0], H[i, n, 1], H[i, n, 2] = gx, gy, gz
+            H[i, n, 0], H[i, n, 1], H[i, n, 2] = gx / length, gy / length, gz / length
             ncand[i] = n + 1
     return k
 
@@ -1274,7 +1283,7 @@ def _exact_scratch(nv, t, e):
                          np.empty((nv, 3)), np.empty((MAX_PIECES, MAX_CORNERS, 3)),
                          np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
                          np.empty((2, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
-                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((5, t)),
+                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((8, t)),
                          np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)),
                          np.empty((3, 3)), np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
                          np.empty(nv, dtype=np.bool_))
