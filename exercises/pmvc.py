@@ -495,3 +495,165 @@ def corrected_positive_mean_value_coordinates(P, V, F, resolution=CORRECTION_RES
             row = _restore_linear_precision(np.maximum(row, 0.0), (V - eta) / size)
         W[p] = row / row.sum()
     return W
+
+
+# ----------------------------------------------------------------------------------------
+# Exact, with no sampling at all (reference code, not an exercise).
+#
+# A front triangle f is hidden in the direction omega exactly when some back triangle b
+# is nearer along omega (the crossing just before a hidden exit is an entry). Where the
+# cones of b and f overlap, "b nearer" is one great circle's half-space: on a plane with
+# unit normal n at signed distance d from the point, 1 / rho = omega . n / d, so b is
+# nearer where omega . g > 0 with g = n_b / d_b - n_f / d_f. Each b's shadow on f is then
+# a convex spherical polygon (f's cone cut by b's three edge planes and by g). Taking the
+# shadows away from f one after the other (Sutherland-Hodgman, keeping what lies outside
+# each) leaves convex pieces. The weights of any region R of f's cone are exactly
+# M_f^-T m(R), where M_f has the rows v_i - eta and m(R) is the integral of omega over R
+# (sum_i w_i (v_i - eta) = m(R), the mean-vector form of chapter 1), and for a spherical
+# polygon m(R) = 1/2 sum over its edges of angle times unit great-circle normal: the same
+# edge formula as chapter 1's triangles. So PMVC come out in closed form: each front
+# triangle's weights M_f^-T (m(f) - m(hidden part of f)).
+
+#: A piece whose corners all lie within CLIP_EPS of a great circle, on one side, is not
+#: split by it (slivers of that angular width change no weight measurably).
+CLIP_EPS = 1e-14
+
+
+def polygon_mean_vector(C, sign):
+    """The integral of omega over the convex spherical polygon with corners C (k, 3)
+    (directions, any lengths, in order): ``sign / 2 sum_j theta_j n_j``, theta_j the angle
+    from corner j to j + 1 and n_j the unit normal of their great circle; ``sign`` is the
+    sign of the polygon's orientation (+1 when ``det[c_0, c_1, c_2] > 0``). Edges of zero
+    length add nothing. Returns (3,)."""
+    a, b = C, np.roll(C, -1, axis=0)
+    n = np.cross(a, b)
+    length = np.sqrt(np.einsum("kx,kx->k", n, n))
+    keep = length > 0.0
+    theta = np.arctan2(length[keep], np.einsum("kx,kx->k", a[keep], b[keep]))
+    return 0.5 * sign * ((theta / length[keep]) @ n[keep])
+
+
+def split_by_great_circle(C, h):
+    """Cut the convex spherical polygon C (k, 3) by the great circle of normal h (3,):
+    (inner, outer), the corners of its parts with omega . h >= 0 and < 0 (None for an
+    empty part), the orientation kept. A polygon within CLIP_EPS of one side is not cut."""
+    f = C @ h
+    if f.min() >= -CLIP_EPS:
+        return C, None
+    if f.max() <= CLIP_EPS:
+        return None, C
+    inner, outer = [], []
+    for j in range(len(C)):
+        a, b, fa, fb = C[j - 1], C[j], f[j - 1], f[j]           # the edge from j - 1 to j
+        if (fa >= 0.0) != (fb >= 0.0):
+            x = a + fa / (fa - fb) * (b - a)                     # on the great circle
+            inner.append(x)
+            outer.append(x)
+        (inner if fb >= 0.0 else outer).append(b)
+    return np.array(inner), np.array(outer)
+
+
+def hidden_mean_vector(f, backs, U, nd, sign):
+    """The integral of omega over the part of the front triangle f that the back
+    triangles ``backs`` hide, and the number of visible pieces left (0: f is wholly
+    hidden). U (t, 3, 3): the triangles' corner directions; nd (t, 3): their plane normals
+    over their signed distances (``1 / rho = omega . nd``); sign: the orientation of the
+    fronts' corners. Returns ((3,), int)."""
+    pieces, hidden = [U[f]], np.zeros(3)
+    for b in backs:
+        g = nd[b] - nd[f]
+        if not np.any(g):
+            continue
+        # b's shadow: b nearer (g), inside b's three edge planes (inward unit normals)
+        edges = np.cross(U[b], np.roll(U[b], -1, axis=0))
+        edges *= np.sign(np.linalg.det(U[b])) / np.linalg.norm(edges, axis=1, keepdims=True)
+        circles = [g / np.linalg.norm(g), *edges]
+        kept = []
+        for piece in pieces:
+            rest, outside = piece, []
+            for h in circles:
+                rest, out = split_by_great_circle(rest, h)
+                if out is not None:
+                    outside.append(out)
+                if rest is None:
+                    break
+            if rest is None:
+                kept.append(piece)                 # outside the shadow: stays whole
+            else:
+                kept += outside                    # what lies outside the shadow stays
+                hidden += polygon_mean_vector(rest, sign)
+        pieces = kept
+        if not pieces:
+            break
+    return hidden, len(pieces)
+
+
+def exact_positive_mean_value_coordinates(P, V, F):
+    """Positive mean value coordinates in closed form: every front triangle's weights for
+    the directions in which it is the first hit, with no sampling.
+
+    Per point: the triangles seen from their inner side (front) and from their outer side
+    (back); each front triangle's visible part is its spherical triangle minus the
+    shadows of the back triangles nearer than it (:func:`hidden_mean_vector`), and its
+    weights are ``M_f^-T m(visible part)``. Weights that rounding leaves a hair below zero
+    are set to zero; where something is hidden the weights are tilted back to reproduce
+    linear functions exactly (:func:`_restore_linear_precision`, a change of rounding size);
+    last, they are normalised. From inside a convex cage nothing is hidden: MVC, to
+    rounding.
+
+    Parameters
+    ----------
+    P : (n, 3) array_like
+        Query points, strictly inside the cage.
+    V : (m, 3) array_like
+        Cage vertices.
+    F : (t, 3) array_like of int
+        Cage triangles (closed, manifold, consistently oriented; either orientation).
+
+    Returns
+    -------
+    W : (n, m) float64
+        Non-negative, rows summing to one, ``W @ V = P`` to rounding.
+
+    Raises
+    ------
+    CageError
+        As :func:`positive_mean_value_coordinates`.
+    """
+    P = as_points(P)
+    V, F = as_cage(V, F, require_outward=False)
+    require_inside(P, V, F, "Positive mean value coordinates")
+    orientation = 1.0 if signed_volume(V, F) > 0 else -1.0
+    N = orientation * np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)                 # unit, outward
+    size = cage_scale(V)
+    W = np.empty((len(P), len(V)))
+    for p, eta in enumerate(P):
+        E = V[F] - eta                                            # (t, 3, 3)
+        U = E / np.sqrt(np.einsum("tkx,tkx->tk", E, E))[..., None]
+        dist = np.einsum("tx,tx->t", E[:, 0], N)                  # > 0: eta on the inner side
+        det = orientation * spherical_determinant(U)
+        facing = np.where(det > IN_PLANE_EPS, 1, np.where(det < -IN_PLANE_EPS, -1, 0))
+        facing[facing * dist <= 0.0] = 0                          # edge-on, up to rounding
+        nd = N / np.where(facing != 0, dist, 1.0)[:, None]
+        fronts, backs = np.flatnonzero(facing > 0), np.flatnonzero(facing < 0)
+        # b may hide part of f only if "b nearer" holds at a corner of each (a cheap
+        # necessary condition for all pairs at once; the clipping decides exactly).
+        G = nd[backs][:, None, :] - nd[fronts][None, :, :]        # (backs, fronts, 3)
+        on_f = np.einsum("bfx,fkx->bfk", G, U[fronts]).max(axis=2) > CLIP_EPS
+        on_b = np.einsum("bfx,bkx->bfk", G, U[backs]).max(axis=2) > CLIP_EPS
+        maybe = on_f & on_b
+        row = np.zeros(len(V))
+        for i, f in enumerate(fronts):
+            m = spherical_mean_vector(E[f])
+            hiders = [b for b in backs[maybe[:, i]] if not _separated(E[f], E[b])]
+            if hiders:
+                hidden, left = hidden_mean_vector(f, hiders, U, nd, orientation)
+                if left == 0:
+                    continue                                       # wholly hidden
+                m = m - hidden
+            row[F[f]] += np.maximum(np.linalg.solve(E[f].T, m), 0.0)   # M_f^T w = m
+        if len(backs):
+            row = _restore_linear_precision(row, (V - eta) / size)
+        W[p] = row / row.sum()
+    return W
