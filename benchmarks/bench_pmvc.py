@@ -22,7 +22,14 @@ bounding box and kept when their winding number is 1. It prints
     cube map (default resolution) against a converged reference: the cube map at resolution
     512 (1.57 million rays per point) on a subset of the points, whose own convergence is
     shown by its distance to resolution 256; and the error of the corrected method at
-    other resolutions.
+    other resolutions,
+(g) the exact method (no sampling: the front triangles minus the back triangles' shadows,
+    clipped on the sphere, ``exact_positive_mean_value_coordinates_fast``): its time with
+    1 and 2 threads and against the compiled MVC, its largest, 99th-percentile and median
+    error against the same converged reference (which bounds the reference's own error
+    too: the exact method's distance to resolutions 128, 256 and 512 is printed, and
+    should fall with the resolution like the cube map's error), its properties, and how
+    many points needed no clipping at all (no back triangle).
 
 The machine may be shared: the load average is printed before and after, and every time
 comes with the process's CPU time (on a busy machine, CPU time / threads is the better
@@ -54,6 +61,7 @@ import numba                                                   # noqa: E402
 from cagelab.fast.mvc import mean_value_coordinates_fast       # noqa: E402
 from cagelab.fast.pmvc import (CORRECTION_RESOLUTION, RESOLUTION,                # noqa: E402
                                corrected_positive_mean_value_coordinates_fast,
+                               exact_positive_mean_value_coordinates_fast,
                                positive_mean_value_coordinates_fast)
 from cagelab.geometry.inside import winding_number                    # noqa: E402
 from cagelab.geometry.meshes import load_cage, load_mesh                # noqa: E402
@@ -161,7 +169,8 @@ def main():
           f"{len(P) / times[1]:,.0f} points/s: {len(P) / times[1] / (n_reference / t_ref):,.0f}x")
     print(f"    largest difference between the two: {np.abs(W_ref - W_fast).max():.1e}")
 
-    corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, 60 if args.quick else 300)
+    Q, W_512, W_256 = corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, 60 if args.quick else 300)
+    exact_section(P, V, F, t_mvc, cpu_mvc, repeat, Q, W_512, W_256)
 
     print("\nload average after:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
@@ -198,6 +207,35 @@ def corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, n_converged):
     M = mean_value_coordinates_fast(Q, V, F)
     print(f"    properties (default): min {W.min():.1e}, partition of unity {np.abs(W.sum(1) - 1).max():.1e}, "
           f"linear reproduction {np.abs(W @ V - Q).max():.1e}; MVC's min on these points {M.min():.2f}")
+    return Q, W_512, W_256
+
+
+def exact_section(P, V, F, t_mvc, cpu_mvc, repeat, Q, W_512, W_256):
+    """(g): the exact method's time against MVC and its distance to the converged
+    reference W_512 (and W_256) on the points Q."""
+    print("\n(g) exact PMVC (front triangles minus the back triangles' shadows, clipped on the sphere; "
+          "no sampling), compiled")
+    exact_positive_mean_value_coordinates_fast(P[:4], V, F)              # compile or load
+    times, cpu = {}, {}
+    for threads in (1, 2):
+        _, times[threads], cpu[threads] = timed(
+            lambda: exact_positive_mean_value_coordinates_fast(P, V, F, threads=threads), repeat)
+        print(f"    {threads} thread(s): {times[threads]:6.2f} s   (CPU time {cpu[threads]:6.2f} s)")
+    print(f"    exact / MVC time ratio: {times[2] / t_mvc:.1f} wall-clock, {cpu[2] / cpu_mvc:.1f} CPU time "
+          f"(goal <= 3)")
+    W = exact_positive_mean_value_coordinates_fast(Q, V, F)
+    worst, p99, median = error_summary(W, W_512)
+    print(f"    against the converged reference (resolution 512, {len(Q)} points): largest {worst:.2e}, "
+          f"99th percentile {p99:.2e}, median {median:.2e} (goal: largest <= 1e-4)")
+    W_128 = positive_mean_value_coordinates_fast(Q, V, F, resolution=128)
+    for r, W_r in ((128, W_128), (256, W_256), (512, W_512)):
+        worst, p99, median = error_summary(W, W_r)
+        print(f"    distance to the cube map at resolution {r:3d}: largest {worst:.2e}, 99th percentile {p99:.2e}, "
+              f"median {median:.2e}")
+    M = mean_value_coordinates_fast(Q, V, F)
+    print(f"    properties: min {W.min():.1e}, partition of unity {np.abs(W.sum(1) - 1).max():.1e}, "
+          f"linear reproduction {np.abs(W @ V - Q).max():.1e}; largest difference from MVC "
+          f"{np.abs(W - M).max():.2e} (what is hidden)")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,11 @@ from 1 to 16, at random interior points, at points from 1e-3 to 1e-12 of the siz
 the faces, where rays run exactly through edges (the box's centre, the L's cube centres),
 and on hypothesis-generated star-shaped cages; so does the corrected method
 (``corrected_positive_mean_value_coordinates_fast``, chapter 1's closed form minus the
-crossings after the first hit). The cube-map fast path also skips the triangles a
+crossings after the first hit), and so does the exact method
+(``exact_positive_mean_value_coordinates_fast``: the front triangles minus the back
+triangles' shadows, clipped on the sphere, no sampling), which also equals MVC on convex
+cages to 1e-12 and the cube map at resolution 256 within that map's own error. The
+cube-map fast path also skips the triangles a
 point sees from their back and tests only the pixels inside each triangle's projection:
 these tests are what show that neither loses a hit.
 """
@@ -21,7 +25,8 @@ from hypothesis import strategies as st
 from cagelab import CageError, box_cage, icosphere_cage
 from cagelab.fast import pmvc as fast_pmvc
 from cagelab.fast.mvc import mean_value_coordinates_fast
-from cagelab.fast.pmvc import corrected_positive_mean_value_coordinates_fast, positive_mean_value_coordinates_fast
+from cagelab.fast.pmvc import (corrected_positive_mean_value_coordinates_fast,
+                               exact_positive_mean_value_coordinates_fast, positive_mean_value_coordinates_fast)
 
 from ..conftest import (
     BAD_CAGES,
@@ -191,3 +196,79 @@ def test_corrected_threads_orientation_and_no_points():
     assert corrected_positive_mean_value_coordinates_fast(np.zeros((0, 3)), V, F).shape == (0, len(V))
     with pytest.raises(CageError, match="not inside the cage"):
         corrected_positive_mean_value_coordinates_fast([[50.0, 0, 0]], V, F)
+
+
+# ------------------------------------------------------- the exact method (reference code)
+
+EXACT_TOL = 1e-12
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_exact_equal_to_the_reference(ref, name):
+    """The fast path sums the shadows where they cannot overlap and subtracts them piece by
+    piece where they can; the reference always subtracts: the same regions, 1e-12, at
+    interior points and points 1e-3 to 1e-12 of the size from the faces."""
+    V, F = CAGES[name]
+    P = hard_points(V, F)[:8 if name == "ant" else None]
+    W = exact_positive_mean_value_coordinates_fast(P, V, F)
+    assert np.abs(W - ref.exact_positive_mean_value_coordinates(P, V, F)).max() < EXACT_TOL
+
+
+def test_exact_is_mvc_on_convex_cages():
+    for name in ("box", "bar", "tetrahedron"):
+        V, F = CAGES[name]
+        P = np.vstack([inside_points(V, F, 40, seed=77), hard_points(V, F)])
+        assert np.abs(exact_positive_mean_value_coordinates_fast(P, V, F)
+                      - mean_value_coordinates_fast(P, V, F)).max() < EXACT_TOL, name
+
+
+@settings(max_examples=6, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10**6))
+def test_exact_equal_on_random_star_shaped_cages(ref, seed):
+    V, F = icosphere_cage(1)
+    V = V * np.random.default_rng(seed).uniform(0.4, 1.6, size=(len(V), 1))
+    P = inside_points(V, F, 4, seed)
+    W = exact_positive_mean_value_coordinates_fast(P, V, F)
+    assert np.abs(W - ref.exact_positive_mean_value_coordinates(P, V, F)).max() < EXACT_TOL
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+def test_exact_properties(name):
+    """>= 0, partition of unity and linear reproduction to 1e-12, hidden or not."""
+    V, F = CAGES[name]
+    P = np.vstack([inside_points(V, F, 300, seed=78), hard_points(V, F)])
+    W = exact_positive_mean_value_coordinates_fast(P, V, F)
+    assert W.min() >= 0.0
+    assert np.abs(W.sum(axis=1) - 1).max() < EXACT_TOL
+    assert np.abs(W @ V - P).max() < EXACT_TOL * max(1.0, np.abs(V).max())
+
+
+def test_exact_agrees_with_a_fine_cube_map():
+    """On the ant, within 1e-4 of the cube map at resolution 256 (whose own distance to
+    resolution 512 is a few 1e-6 at these points): no sampling error left to speak of."""
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 12, seed=79)
+    W = exact_positive_mean_value_coordinates_fast(P, V, F)
+    assert np.abs(W - positive_mean_value_coordinates_fast(P, V, F, resolution=256)).max() < 1e-4
+
+
+def test_exact_threads_orientation_and_errors():
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 30, seed=80)
+    W1 = exact_positive_mean_value_coordinates_fast(P, V, F, threads=1)
+    assert np.array_equal(W1, exact_positive_mean_value_coordinates_fast(P, V, F, threads=2))
+    np.testing.assert_allclose(exact_positive_mean_value_coordinates_fast(P, V, F[:, ::-1]), W1, atol=EXACT_TOL)
+    assert exact_positive_mean_value_coordinates_fast(np.zeros((0, 3)), V, F).shape == (0, len(V))
+    with pytest.raises(CageError, match="not inside the cage"):
+        exact_positive_mean_value_coordinates_fast([[50.0, 0, 0]], V, F)
+    with pytest.raises(ValueError, match="threads must be between"):
+        exact_positive_mean_value_coordinates_fast(P, V, F, threads=0)
+
+
+def test_triangle_neighbours():
+    V, F = CAGES["ant"]
+    A = fast_pmvc.triangle_neighbours(F)
+    for j in range(len(F)):
+        for e in range(3):
+            edge = {F[j, e], F[j, (e + 1) % 3]}
+            assert A[j, e] != j and edge <= set(F[A[j, e]])
