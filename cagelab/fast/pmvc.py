@@ -34,10 +34,13 @@ strictly nearer, so equal distances keep the lowest triangle index, as ``np.argm
 the reference.
 
 The corrected method (``corrected_positive_mean_value_coordinates_fast``, the reference's
-``corrected_positive_mean_value_coordinates``) is at the end of this module: chapter 1's
-compiled MVC, the back triangles' weights from the mean-vector form, and the exits beyond
-them by the reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the
-same test file).
+``corrected_positive_mean_value_coordinates``) comes next: chapter 1's compiled MVC, the
+back triangles' weights from the mean-vector form, and the exits beyond them by the
+reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the same test
+file). Last, the exact method (``exact_positive_mean_value_coordinates_fast``, the
+reference's ``exact_positive_mean_value_coordinates``): no sampling at all, each front
+triangle's visible part clipped on the sphere and weighted in closed form; about 4 times
+chapter 1's MVC on the ant (``benchmarks/bench_pmvc.py``).
 
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
@@ -815,15 +818,27 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
 # Where the cones of b and f overlap, "b nearer" is the half-space omega . g > 0 of one
 # great circle, g = n_b / d_b - n_f / d_f (unit plane normals n, signed plane distances d:
 # 1 / rho = omega . n / d on either plane), so each b's shadow on f is a convex spherical
-# polygon: f's cone cut by b's three edge planes and by g. Subtracting the shadows one after
-# the other from f's cone (Sutherland-Hodgman, keeping the pieces outside each shadow)
-# leaves convex pieces; the weights of a region R of f's cone are exactly
-# M_f^-T m(R), m(R) the integral of omega over R, which for a spherical polygon is the sum
-# over its edges of angle times great-circle normal (the same edge formula as chapter 1).
+# polygon: f's cone cut by b's three edge planes and by g. The weights of a region R of
+# f's cone are exactly M_f^-T m(R), m(R) the integral of omega over R, which for a
+# spherical polygon is the sum over its edges of angle times great-circle normal (the same
+# edge formula as chapter 1), so f's weights are M_f^-T (m(f) - m(hidden part)).
+#
+# The reference takes the shadows away from f one after the other (the pieces outside
+# each shadow stay). Here the usual case is cheaper: two shadows on f overlap only where a
+# ray crosses two back triangles before f, so each shadow is clipped once and their mean
+# vectors are summed, unless a pairwise test (:func:`_shadows_overlap`) finds two that may
+# overlap; then f is done as in the reference (:func:`_hidden_part`). On the ant's cage
+# that is about 12 of the 110 partly hidden front triangles of a point. Where the time
+# goes (ant, per point, in units of chapter 1's MVC time): what every triangle looks like
+# from the point (angles, mean vectors, edge planes, cones) 0.9; the pairs (back, front)
+# that may hide (bounding cones and the plane tests over all fronts at once per back,
+# then the exact tests of :func:`_may_hide`: about 650 pairs pass the cones, 150 the rest)
+# 1.7; clipping the shadows and their mean vectors 1.4; the overlap tests and the
+# subtraction where they fail 0.5.
 
-#: Pieces of one front triangle and corners of one piece the compiled kernel has room for;
-#: a point that needs more (none of the course's cages comes near) is computed by the
-#: sampled corrected method instead, with a warning-free fallback recorded per point.
+#: Pieces of one front triangle, corners of one piece and back triangles that may hide one
+#: front triangle the compiled kernel has room for; a point that needs more (none of the
+#: ant's 30,000 benchmark points does) is computed by the sampled corrected method instead.
 MAX_PIECES = 128
 MAX_CORNERS = 24
 MAX_CANDIDATES = 64
@@ -907,17 +922,11 @@ def _split_piece(Pc, k, hx, hy, hz, inner, outer):
 
 
 @njit(**_JIT)
-def _copy_piece(src, k, dst, counts, side, at):
-    """dst[at, :k] = src[:k] (or dst[:k] when dst is 2-d), counts[side, at] = k."""
-    if dst.ndim == 3:
-        for c in range(k):
-            for x in range(3):
-                dst[at, c, x] = src[c, x]
-        counts[side, at] = k
-    else:
-        for c in range(k):
-            for x in range(3):
-                dst[c, x] = src[c, x]
+def _copy_corners(src, k, dst):
+    """dst[:k] = src[:k] for corner lists (k, 3)."""
+    for c in range(k):
+        for x in range(3):
+            dst[c, x] = src[c, x]
 
 
 @njit(**_JIT)
@@ -1092,16 +1101,18 @@ def _hidden_part(f, cands, count, Uv, F, Gb, H, sign, pieces, corners, other, co
                         out = mark
                         break
                     if ko > 0:
-                        _copy_piece(outer, ko, nxt, counts, 1 - side, out)
+                        _copy_corners(outer, ko, nxt[out])
+                        counts[1 - side, out] = ko
                         out += 1
-                        _copy_piece(inner, ki, corners, counts, 1 - side, MAX_PIECES - 1)
+                        _copy_corners(inner, ki, corners)
                         P, k = corners, ki
             if hidden:
                 _polygon_mean_vector(P, k, sign, m_hidden)
             else:                         # the piece stays visible, whole
                 if out >= MAX_PIECES:
                     return -1
-                _copy_piece(cur[p], counts[side, p], nxt, counts, 1 - side, out)
+                _copy_corners(cur[p], counts[side, p], nxt[out])
+                counts[1 - side, out] = counts[side, p]
                 out += 1
         cur, nxt = nxt, cur
         side = 1 - side
