@@ -175,19 +175,24 @@ def main():
     print("\nload average after:", " ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
+def against_mvc(name, method, P, V, F, t_mvc, cpu_mvc, repeat):
+    """Time ``method(P, V, F, threads=...)`` with 1 and 2 threads (after a call that
+    compiles it or loads it) and print its ratio to MVC's wall-clock and CPU time."""
+    method(P[:4], V, F)
+    times, cpu = {}, {}
+    for threads in (1, 2):
+        _, times[threads], cpu[threads] = timed(lambda: method(P, V, F, threads=threads), repeat)
+        print(f"    {threads} thread(s): {times[threads]:6.2f} s   (CPU time {cpu[threads]:6.2f} s)")
+    print(f"    {name} / MVC time ratio: {times[2] / t_mvc:.1f} wall-clock, {cpu[2] / cpu_mvc:.1f} CPU time "
+          f"(goal <= 3)")
+
+
 def corrected_section(P, V, F, t_mvc, cpu_mvc, repeat, n_converged):
     """(f): the corrected method's time against MVC (``t_mvc``, ``cpu_mvc``: its wall-clock
     and CPU time with 2 threads) and its error against a converged reference."""
     print(f"\n(f) corrected PMVC (MVC minus the crossings after the first hit), compiled, "
           f"default resolution {CORRECTION_RESOLUTION}")
-    corrected_positive_mean_value_coordinates_fast(P[:4], V, F)          # compile or load
-    times, cpu = {}, {}
-    for threads in (1, 2):
-        _, times[threads], cpu[threads] = timed(
-            lambda: corrected_positive_mean_value_coordinates_fast(P, V, F, threads=threads), repeat)
-        print(f"    {threads} thread(s): {times[threads]:6.2f} s   (CPU time {cpu[threads]:6.2f} s)")
-    print(f"    corrected / MVC time ratio: {times[2] / t_mvc:.1f} wall-clock, {cpu[2] / cpu_mvc:.1f} CPU time "
-          f"(goal <= 3)")
+    against_mvc("corrected", corrected_positive_mean_value_coordinates_fast, P, V, F, t_mvc, cpu_mvc, repeat)
     Q = P[:: max(1, len(P) // n_converged)][:n_converged]
     W_512, t_512, _ = timed(lambda: positive_mean_value_coordinates_fast(Q, V, F, resolution=512))
     W_256 = positive_mean_value_coordinates_fast(Q, V, F, resolution=256)
@@ -215,14 +220,7 @@ def exact_section(P, V, F, t_mvc, cpu_mvc, repeat, Q, W_512, W_256):
     reference W_512 (and W_256) on the points Q."""
     print("\n(g) exact PMVC (front triangles minus the back triangles' shadows, clipped on the sphere; "
           "no sampling), compiled")
-    exact_positive_mean_value_coordinates_fast(P[:4], V, F)              # compile or load
-    times, cpu = {}, {}
-    for threads in (1, 2):
-        _, times[threads], cpu[threads] = timed(
-            lambda: exact_positive_mean_value_coordinates_fast(P, V, F, threads=threads), repeat)
-        print(f"    {threads} thread(s): {times[threads]:6.2f} s   (CPU time {cpu[threads]:6.2f} s)")
-    print(f"    exact / MVC time ratio: {times[2] / t_mvc:.1f} wall-clock, {cpu[2] / cpu_mvc:.1f} CPU time "
-          f"(goal <= 3)")
+    against_mvc("exact", exact_positive_mean_value_coordinates_fast, P, V, F, t_mvc, cpu_mvc, repeat)
     W = exact_positive_mean_value_coordinates_fast(Q, V, F)
     worst, p99, median = error_summary(W, W_512)
     print(f"    against the converged reference (resolution 512, {len(Q)} points): largest {worst:.2e}, "
