@@ -831,9 +831,9 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
 # that is about 12 of the 110 partly hidden front triangles of a point. Where the time
 # goes (ant, per point, in units of chapter 1's MVC time): what every triangle looks like
 # from the point (angles, mean vectors, edge planes, cones) 0.9; the pairs (back, front)
-# that may hide (bounding cones and the plane tests over all fronts at once per back,
-# then the exact tests of :func:`_may_hide`: about 650 pairs pass the cones, 150 the rest)
-# 1.7; clipping the shadows and their mean vectors 1.4; the overlap tests and the
+# that may hide (bounding cones, plane tests and edge planes, over all fronts at once per
+# back: of 26 x 174 pairs about 650 pass the cones, 455 the plane tests, 147 the edge
+# planes) 1.5; clipping the shadows and their mean vectors 1.4; the overlap tests and the
 # subtraction where they fail 0.5.
 
 #: Pieces of one front triangle, corners of one piece and back triangles that may hide one
@@ -951,31 +951,6 @@ def _corners(Uv, F, j, C):
     for c in range(3):
         v = F[j, c]
         C[c, 0], C[c, 1], C[c, 2] = Uv[v, 0], Uv[v, 1], Uv[v, 2]
-
-
-@njit(**_JIT)
-def _outside(C, hx, hy, hz):
-    """Whether the three directions C (3, 3) all have omega . h <= CLIP_EPS."""
-    return (C[0, 0] * hx + C[0, 1] * hy + C[0, 2] * hz <= CLIP_EPS
-            and C[1, 0] * hx + C[1, 1] * hy + C[1, 2] * hz <= CLIP_EPS
-            and C[2, 0] * hx + C[2, 1] * hy + C[2, 2] * hz <= CLIP_EPS)
-
-
-@njit(**_JIT)
-def _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
-    """Cheap tests that the back triangle b (unit corners Cb (3, 3)) can hide part of the
-    front triangle f (Cf): "b nearer" (omega . g > 0, g of any length) somewhere on each of
-    them, and neither lying outside an edge plane of the other (G (t, 3, 3): inward edge
-    normals)."""
-    length = math.sqrt(gx * gx + gy * gy + gz * gz)
-    if length == 0.0:
-        return False
-    if _outside(Cf, gx / length, gy / length, gz / length) or _outside(Cb, gx / length, gy / length, gz / length):
-        return False
-    for e in range(3):
-        if _outside(Cf, G[b, e, 0], G[b, e, 1], G[b, e, 2]) or _outside(Cb, G[f, e, 0], G[f, e, 1], G[f, e, 2]):
-            return False
-    return True
 
 
 @njit(**_JIT)
@@ -1127,9 +1102,11 @@ def _candidates(F, Uv, Nt, s, backs):
     """For every front triangle, the back triangles s.backs[:backs] that may hide part of
     it: s.fronts[:k] the fronts, s.ncand[i] how many backs may hide s.fronts[i], which
     (s.cands[i]) and the unit normals of their great circles "b nearer" (s.H[i]). The
-    bounding-cone test runs over all fronts at once per back (a loop that vectorises), the
-    finer tests (:func:`_may_hide`) only where the cones meet. Returns k, or -1 when a
-    front has more than MAX_CANDIDATES candidates."""
+    tests run over all fronts at once per back (loops that vectorise): the bounding cones
+    meet; "b nearer" (omega . g > 0) at a corner of each, that is a corner of f beyond b's
+    plane and a corner of b in front of f's plane; neither triangle's corners all outside
+    one of the other's edge planes. Returns k, or -1 when a front has more than
+    MAX_CANDIDATES candidates."""
     k = 0
     for j in range(F.shape[0]):
         if s.facing[j] > 0:
@@ -1138,11 +1115,15 @@ def _candidates(F, Uv, Nt, s, backs):
             s.ax[3, k], s.ax[4, k] = s.cs[j, 0], s.cs[j, 1]
             s.fc3[0, k], s.fc3[1, k], s.fc3[2, k] = F[j, 0], F[j, 1], F[j, 2]
             s.ax[5, k], s.ax[6, k], s.ax[7, k] = s.nd[j, 0], s.nd[j, 1], s.nd[j, 2]
+            for c in range(3):
+                for x in range(3):
+                    s.ax[8 + 3 * c + x, k] = Uv[F[j, c], x]        # corner directions
+                    s.ax[17 + 3 * c + x, k] = s.G[j, c, x]         # inward edge normals
             s.ncand[k] = 0
             k += 1
     fx, fy, fz, fc, fs, nfx, nfy, nfz = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4], s.ax[5], s.ax[6], s.ax[7]
-    meet, fronts, nd, G, ncand, cands, H = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H
-    Cb, Cf, beyond, Wv = s.Cb, s.Cf, s.beyond, s.Wv
+    meet, fronts, nd, G, ncand, cands, H, ax = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H, s.ax
+    Cb, beyond, Wv = s.Cb, s.beyond, s.Wv
     c0, c1, c2 = s.fc3[0], s.fc3[1], s.fc3[2]
     for q in range(backs):
         b = s.backs[q]
@@ -1162,15 +1143,26 @@ def _candidates(F, Uv, Nt, s, backs):
                 & ((wx0 * nfx[i] + wy0 * nfy[i] + wz0 * nfz[i] < 1.0 - PLANE_EPS)
                    | (wx1 * nfx[i] + wy1 * nfy[i] + wz1 * nfz[i] < 1.0 - PLANE_EPS)
                    | (wx2 * nfx[i] + wy2 * nfy[i] + wz2 * nfz[i] < 1.0 - PLANE_EPS))
+        # Neither triangle outside an edge plane of the other (the same for all fronts).
+        for e in range(3):
+            gx, gy, gz = G[b, e, 0], G[b, e, 1], G[b, e, 2]
+            for i in range(k):        # f's corners outside b's edge plane e
+                meet[i] &= ((ax[8, i] * gx + ax[9, i] * gy + ax[10, i] * gz > CLIP_EPS)
+                            | (ax[11, i] * gx + ax[12, i] * gy + ax[13, i] * gz > CLIP_EPS)
+                            | (ax[14, i] * gx + ax[15, i] * gy + ax[16, i] * gz > CLIP_EPS))
+            ex, ey, ez = 17 + 3 * e, 18 + 3 * e, 19 + 3 * e
+            for i in range(k):        # b's corners outside f's edge plane e
+                meet[i] &= ((Cb[0, 0] * ax[ex, i] + Cb[0, 1] * ax[ey, i] + Cb[0, 2] * ax[ez, i] > CLIP_EPS)
+                            | (Cb[1, 0] * ax[ex, i] + Cb[1, 1] * ax[ey, i] + Cb[1, 2] * ax[ez, i] > CLIP_EPS)
+                            | (Cb[2, 0] * ax[ex, i] + Cb[2, 1] * ax[ey, i] + Cb[2, 2] * ax[ez, i] > CLIP_EPS))
         for i in range(k):
             if not meet[i]:
                 continue
             f = fronts[i]
             gx, gy, gz = nd[b, 0] - nd[f, 0], nd[b, 1] - nd[f, 1], nd[b, 2] - nd[f, 2]
-            _corners(Uv, F, f, Cf)
-            if not _may_hide(Cb, Cf, G, b, f, gx, gy, gz):
-                continue
             length = math.sqrt(gx * gx + gy * gy + gz * gz)
+            if length == 0.0:     # the same plane (cannot happen for a back and a front)
+                continue
             n = ncand[i]
             if n >= MAX_CANDIDATES:
                 return -1
@@ -1277,15 +1269,19 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
 
 
 _ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs backs cands H "
-                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb Cf fc3 beyond")
+                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb fc3 beyond")
 
 
 @njit(**_JIT)
 def _exact_scratch(nv, t, e):
-    """Scratch for one thread of the exact kernel: per vertex Wv, Uv, Xs (m, 3), dv (m,);
-    per edge theta, sin_t (e,), normal (e, 3); per triangle facing, dist, backs, cands (t,),
-    mean vector mt (t, 3), edge normals G (t, 3, 3), cone axis (t, 3) and cs (t, 2),
-    shadow normals H (t, 3); the pieces of one front triangle."""
+    """Scratch for one thread of the exact kernel: per vertex Wv, Uv, Xs (m, 3), dv (m,),
+    beyond (m,) bool; per edge theta, sin_t (e,), normal (e, 3); per triangle facing,
+    dist, backs (t,), mean vector mt (t, 3), edge normals G (t, 3, 3), cone axis (t, 3) and
+    cs (t, 2), plane normal over distance nd (t, 3); per front (compacted) fronts, ncand
+    (t,), meet (t,) bool, ax (26, t) its cone, nd, corners and edge normals as rows,
+    fc3 (3, t) its corner indices, cands (t, MAX_CANDIDATES) and H (t, MAX_CANDIDATES, 3)
+    its candidates; m, mh (3,), Cb (3, 3); the pieces of one front triangle (pieces,
+    other, counts, corners, inner, outer)."""
     return _ExactScratch(np.empty((nv, 3)), np.empty((nv, 3)), np.empty(nv), np.empty(e), np.empty(e),
                          np.empty((e, 3)), np.empty(t, dtype=np.int64), np.empty(t), np.empty((t, 3)),
                          np.empty((t, 3, 3)), np.empty((t, 3)), np.empty((t, 2)), np.empty(t, dtype=np.int64),
@@ -1294,9 +1290,9 @@ def _exact_scratch(nv, t, e):
                          np.empty((nv, 3)), np.empty((MAX_PIECES, MAX_CORNERS, 3)),
                          np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
                          np.empty((2, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
-                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((8, t)),
+                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((26, t)),
                          np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)),
-                         np.empty((3, 3)), np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
+                         np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
                          np.empty(nv, dtype=np.bool_))
 
 
