@@ -31,6 +31,12 @@ only the exits beyond them are sampled, on pieces of the back triangles refined 
 exit may change. It equals MVC on convex cages to rounding and reproduces linear functions
 to rounding at any resolution.
 
+The exact method (:func:`exact_positive_mean_value_coordinates`, reference code at the end
+of the module, not an exercise) samples nothing: each back triangle's shadow on a front
+triangle is a convex spherical polygon, and the weights of any spherical polygon inside a
+front triangle have chapter 1's closed form, so each front triangle's visible part is
+weighted exactly.
+
 Conventions: ``V`` (m, 3) cage vertices, ``F`` (t, 3) cage triangles (either orientation),
 ``P`` (n, 3) query points, strictly inside the cage. ``D`` (k, 3) are unit ray directions and
 ``A`` (k,) their solid angles.
