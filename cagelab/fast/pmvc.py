@@ -39,8 +39,9 @@ back triangles' weights from the mean-vector form, and the exits beyond them by 
 reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the same test
 file). Last, the exact method (``exact_positive_mean_value_coordinates_fast``, the
 reference's ``exact_positive_mean_value_coordinates``): no sampling at all, each front
-triangle's visible part clipped on the sphere and weighted in closed form; about 4.4 times
-chapter 1's MVC's CPU time on the ant, about the cube map's at resolution 32 (``benchmarks/bench_pmvc.py``).
+triangle's visible part clipped on the sphere and weighted in closed form; on the ant about
+4.4 times chapter 1's MVC's CPU time, as much as the cube map at resolution 32
+(``benchmarks/bench_pmvc.py``).
 
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
