@@ -8,4 +8,5 @@ chapters:
   - file: chapters/03_pmvc
   - file: chapters/04_green
   - file: chapters/05_vhm
+  - file: chapters/06_transfer
   - file: chapters/bibliography
