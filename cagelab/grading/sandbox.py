@@ -145,7 +145,10 @@ def _bwrap_prefix(staging, uid):
         raise RuntimeError("bubblewrap (bwrap) is not installed")
     argv = [bwrap, "--unshare-pid", "--unshare-net", "--unshare-ipc", "--unshare-uts",
             "--unshare-cgroup-try", "--die-with-parent", "--new-session", "--clearenv",
-            "--tmpfs", "/"]
+            "--tmpfs", "/",
+            # the private /tmp first: a Python environment that lives under /tmp (a clone
+            # there) is then bound on top of it instead of being hidden by it
+            "--size", str(64 << 20), "--perms", "1777", "--tmpfs", "/tmp"]
     mounts = [(p, p) for p in python_paths()] + [(str(staging / "course"), "/course"),
                                                   (str(staging / "submission"), "/submission")]
     for directory in _ancestors(dest for _, dest in mounts):
@@ -154,8 +157,7 @@ def _bwrap_prefix(staging, uid):
         argv += ["--ro-bind-try", source, source]
     for source, dest in mounts:
         argv += ["--ro-bind", source, dest]
-    argv += ["--proc", "/proc", "--dev", "/dev", "--size", str(64 << 20), "--perms", "1777",
-             "--tmpfs", "/tmp", "--remount-ro", "/", "--chdir", "/tmp"]
+    argv += ["--proc", "/proc", "--dev", "/dev", "--remount-ro", "/", "--chdir", "/tmp"]
     for key, value in _ENV.items():
         argv += ["--setenv", key, value]
     if os.geteuid() == 0:           # drop root: a user of its own, no capabilities

@@ -213,3 +213,13 @@ def test_the_sandbox_shows_the_environment_and_the_submission_only(proxy):
     assert seen["exists"] == []
     assert "fast" not in seen["course"] and "grading" in seen["course"]
     assert seen["uid"] != 0 and seen["tmp_writable"] and not seen["submission_writable"]
+
+
+def test_private_tmp_does_not_hide_an_environment_under_tmp(tmp_path):
+    """The worker's private /tmp is mounted before the Python environment is bound, so a
+    course cloned under /tmp (its .venv there) still has its interpreter in the sandbox."""
+    from cagelab.grading.sandbox import worker_command
+    argv, _, _ = worker_command(tmp_path, "sandbox")
+    tmp = next(k for k in range(len(argv) - 1) if argv[k] == "--tmpfs" and argv[k + 1] == "/tmp")
+    binds = [k for k in range(len(argv)) if argv[k] == "--ro-bind"]
+    assert binds and tmp < min(binds), argv
