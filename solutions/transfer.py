@@ -193,7 +193,7 @@ def _fit_samples(n, samples):
 
 
 # Exercise 6.3 (4 points): fitting a harmonic map to the deformed source
-def prepare_source(V_cage, F_cage, V_rest, rigid_points, samples=FIT_SAMPLES):
+def prepare_source(V_cage, F_cage, V_rest, rigid_points, samples=FIT_SAMPLES, weights=None):
     """Everything the fit of any pose of the source needs, computed once.
 
     The fit is chapter 5's variational harmonic map with the rest vertices as handles: at
@@ -202,9 +202,9 @@ def prepare_source(V_cage, F_cage, V_rest, rigid_points, samples=FIT_SAMPLES):
     rigidity points of weight 0: they do not change the fit, but their basis gradients are
     computed once, for :func:`source_rotations`. So the state is exactly
     ``vhm.precompute(V_cage, F_cage, V_rest[index], rigid_points,
-    weights={"rigidity": 0.0})``: the positional term is the least-squares fit, and
-    chapter 5's smoothness term and pull towards the rest map's affine images regularise
-    it (rigid motions and affine maps of the source are fitted exactly).
+    weights={**weights, "rigidity": 0.0})``: the positional term is the least-squares fit,
+    and chapter 5's smoothness term and pull towards the rest map's affine images
+    regularise it (rigid motions and affine maps of the source are fitted exactly).
 
     Parameters
     ----------
@@ -218,6 +218,10 @@ def prepare_source(V_cage, F_cage, V_rest, rigid_points, samples=FIT_SAMPLES):
         deepest first).
     samples : int >= 4
         How many rest vertices the fit uses at most.
+    weights : dict, optional
+        ``{"position": ..., "smoothness": ...}``, chapter 5's defaults where missing. A
+        smaller smoothness weight lets the fit follow the pose more closely (its rotations
+        at the joints less smoothed); the rigidity weight is always 0 here.
 
     Returns
     -------
@@ -232,9 +236,14 @@ def prepare_source(V_cage, F_cage, V_rest, rigid_points, samples=FIT_SAMPLES):
         raise CageError("the source needs at least one rigid point (the first is the anchor).")
     if int(samples) != samples or samples < 4:
         raise CageError(f"samples must be an integer >= 4, got {samples!r}.")
+    weights = dict(weights or {})
+    if "rigidity" in weights:
+        raise CageError("the fit has no rigidity term (its weight is 0): give only 'position' "
+                        "and 'smoothness' weights.")
     ### BEGIN SOLUTION
     index = _fit_samples(len(V_rest), samples)
-    state = precompute(V_cage, F_cage, V_rest[index], rigid_points, weights={"rigidity": 0.0})
+    state = precompute(V_cage, F_cage, V_rest[index], rigid_points,
+                       weights={**weights, "rigidity": 0.0})
     phi, psi = green_coordinates(rigid_points[:1], state["V"], state["F"])
     return {"vhm": state, "index": index, "n": len(V_rest), "anchor": rigid_points[0].copy(),
             "anchor_values": np.hstack([phi, psi])}

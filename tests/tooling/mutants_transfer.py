@@ -42,10 +42,10 @@ MUTANTS = [
     ], ["test_offset_grows_only_as_far_as_needed"]),
     # --- 6.3 ---
     ("fit without the smoothness term's regularisation (weight 0)", "transfer", [
-        ('weights={"rigidity": 0.0})\n', 'weights={"rigidity": 0.0, "smoothness": 0.0})\n'),
+        ('weights={**weights, "rigidity": 0.0})\n', 'weights={**weights, "rigidity": 0.0, "smoothness": 0.0})\n'),
     ], ["test_fit_solves_the_least_squares_problem"]),
     ("fit with the rigidity term on (rigid fit of a stretch)", "transfer", [
-        ('weights={"rigidity": 0.0})\n', 'weights={"rigidity": 1.0})\n'),
+        ('weights={**weights, "rigidity": 0.0})\n', 'weights={**weights, "rigidity": 1.0})\n'),
     ], ["test_affine_poses_are_fitted_exactly"]),
     # --- 6.4 ---
     ("source Jacobians used unprojected", "transfer", [

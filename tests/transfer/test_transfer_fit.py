@@ -61,20 +61,26 @@ def test_fitting_error_is_what_it_says(impl):
 def test_fit_solves_the_least_squares_problem(impl):
     """The fit is chapter 5's global step with the rest vertices as handles and the rigidity
     term switched off (weight 0): the gradient of that energy (the vhm tests' own assembly)
-    vanishes at the result, to 1e-9 of the right-hand side; a subsample of 500 vertices uses
-    the evenly spaced indices of the docstring."""
+    vanishes at the result, to 1e-9 of the right-hand side, with chapter 5's weights and
+    with a smoothness weight of 1e-5 given to prepare_source; a subsample of 500 vertices
+    uses the evenly spaced indices of the docstring."""
     V, F, Vc, Fc = bar()
-    source = bar_source(impl)
-    state = source["vhm"]
     V_posed = bend(V, CURVATURE)
-    A, B, _ = fit(impl, source, V_posed)
-    X = np.vstack([A, B])
-    energy = Energy(impl, Vc, Fc, V, axis_points(), state["smooth_points"], {"rigidity": 0.0})
     R = np.broadcast_to(np.eye(3), (len(axis_points()), 3, 3))
-    g = energy.gradient(X, R, V_posed, state["mu"])
-    rhs = energy.gradient(np.zeros_like(X), R, V_posed, state["mu"])
-    check_close("the fit solves the normal equations (gradient 0)", g / np.abs(rhs).max(), 0.0, 1e-9,
-                hint="handles: the rest vertices; weights: chapter 5's with rigidity 0")
+    for weights in (None, {"smoothness": 1e-5}):
+        source = bar_source(impl) if weights is None else \
+            call(impl.transfer.prepare_source, Vc, Fc, V, axis_points(), weights=weights)
+        state = source["vhm"]
+        A, B, _ = fit(impl, source, V_posed)
+        X = np.vstack([A, B])
+        energy = Energy(impl, Vc, Fc, V, axis_points(), state["smooth_points"],
+                        {**(weights or {}), "rigidity": 0.0})
+        g = energy.gradient(X, R, V_posed, state["mu"])
+        rhs = energy.gradient(np.zeros_like(X), R, V_posed, state["mu"])
+        check_close(f"the fit solves the normal equations (gradient 0), weights {weights}",
+                    g / np.abs(rhs).max(), 0.0, 1e-9,
+                    hint="handles: the rest vertices; weights: chapter 5's (or those given) "
+                         "with rigidity 0")
     small = call(impl.transfer.prepare_source, Vc, Fc, V, axis_points(), samples=500)
     want = np.unique(np.linspace(0, len(V) - 1, 500).round().astype(int))
     check_close("prepare_source(..., samples=500)['index']", np.asarray(small["index"]), want, 0)
