@@ -51,5 +51,5 @@ def test_bad_moves(bar):
 def test_widget_scene_builds_off_screen(bar):
     vhm, state, phi, psi, V, F = bar
     pl = HandleEditor(vhm, state, phi, psi).show(V, F, off_screen=True)
-    assert len(pl.sphere_widgets) == len(state["handles"])
+    assert len(pl.widgets.sphere_widgets) == len(state["handles"])
     pl.close()
