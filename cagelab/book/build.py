@@ -76,8 +76,9 @@ def build(root=ROOT, force=False, log=print):
     digest = sources_digest(root)
     (out / STAMP).unlink(missing_ok=True)
     # what the notebooks write for the book (scenes, the decks' figures), fresh each build
-    shutil.rmtree(root / "_build" / "book_files", ignore_errors=True)
-    (root / "_build" / "book_files").mkdir(parents=True)
+    files = root / "_build" / "book_files"
+    shutil.rmtree(files, ignore_errors=True)
+    files.mkdir(parents=True)
     env = dict(os.environ, IPYTHONDIR=str(_ipython_profile(root)))
     env.setdefault("PYVISTA_OFF_SCREEN", "true")
     subprocess.run([_jupyter_book(), "build", "--all", str(root)], cwd=root, env=env, check=True)

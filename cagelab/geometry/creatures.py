@@ -54,9 +54,8 @@ import sys
 import time
 
 import numpy as np
-import scipy.sparse as sparse
-from scipy.sparse.csgraph import connected_components
 
+from cagelab.geometry.autocage import largest_component
 from cagelab.geometry.validate import CageError, as_points, signed_volume
 
 __all__ = ["CREATURES", "POSES", "JOINT_NAMES", "PARENTS", "BONES", "BLEND", "DEFAULT_RESOLUTION",
@@ -231,21 +230,9 @@ def _grid(lo, hi, resolution):
     return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()]), counts, h
 
 
-def _components(F, m):
-    """Connected-component label of every triangle of F (t, 3) over m vertices, and the count."""
-    rows = F.ravel()
-    cols = np.roll(F, -1, axis=1).ravel()
-    A = sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
-    count, label = connected_components(A, directed=False)
-    return label[F[:, 0]], count
-
-
 def _clean(V, F):
     """The largest connected piece of (V, F), unused vertices dropped, faces outward."""
-    label, _ = _components(F, len(V))
-    F = F[label == np.bincount(label).argmax()]
-    used, F = np.unique(F, return_inverse=True)
-    V, F = V[used], F.reshape(-1, 3)
+    V, F = largest_component(V, F)
     if signed_volume(V, F) < 0:
         F = F[:, ::-1]
     return np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.int64)

@@ -6,7 +6,7 @@ import pytest
 
 from cagelab.geometry import creatures as C
 from cagelab.geometry import meshes
-from cagelab.geometry.autocage import cage_problems
+from cagelab.geometry.autocage import cage_problems, largest_component
 from cagelab.geometry.inside import self_intersections, winding_number
 from cagelab.geometry.validate import CageError, as_cage, cage_scale, signed_volume
 
@@ -40,7 +40,7 @@ def test_surface_is_closed_manifold_outward_one_piece_without_self_intersection(
     assert 3000 <= len(V) <= 8000
     as_cage(V, F)                                   # closed, manifold, oriented, outward
     assert signed_volume(V, F) > 0
-    assert C._components(F, len(V))[1] == 1
+    assert len(largest_component(V, F)[1]) == len(F)          # one piece
     assert intersecting_pairs(V, F) == 0
 
 
