@@ -416,7 +416,7 @@ IN_PLANE_EPS = 1e-15             # chapter 1's threshold of a triangle seen edge
 STACK = 3 * MAX_DEPTH + 4        # pieces waiting, depth first: 3 per level and the last 4
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
 def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -495,7 +495,22 @@ def _cone(X, i0, i1, i2, axis):
     return c, math.sqrt(1.0 - c * c)
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
+def _cone_of(X, i0, i1, i2, axis, cs, j):
+    """_cone into axis[j] and cs[j] (index-based, for the exact kernel)."""
+    ax = X[i0, 0] + X[i1, 0] + X[i2, 0]
+    ay = X[i0, 1] + X[i1, 1] + X[i2, 1]
+    az = X[i0, 2] + X[i1, 2] + X[i2, 2]
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    ax, ay, az = ax / length, ay / length, az / length
+    axis[j, 0], axis[j, 1], axis[j, 2] = ax, ay, az
+    c = min(ax * X[i0, 0] + ay * X[i0, 1] + az * X[i0, 2], ax * X[i1, 0] + ay * X[i1, 1] + az * X[i1, 2],
+            ax * X[i2, 0] + ay * X[i2, 1] + az * X[i2, 2])
+    c = max(c - 1e-9, -1.0)
+    cs[j, 0], cs[j, 1] = c, math.sqrt(1.0 - c * c)
+
+
+@njit(inline='always', **_JIT)
 def _cones_meet(a1, c1, s1, a2, c2, s2):
     """Whether two cones (unit axis, cos and sin of the half-angle) may overlap."""
     if c1 + c2 <= 0.0:                # half-angles adding up to pi or more
@@ -857,17 +872,18 @@ TINY_EDGE = 1e-9
 PLANE_EPS = 1e-9
 
 
-@njit(**_JIT)
-def _polygon_mean_vector(Pc, k, sign, out):
-    """out (3,) += sign / 2 sum_j theta_j n_j over the k corners Pc[:k] (directions, any
+@njit(inline='always', **_JIT)
+def _polygon_mean_vector(Pc, q, k, sign, out):
+    """out (3,) += sign / 2 sum_j theta_j n_j over the k corners Pc[q, :k] (directions, any
     lengths) of a convex spherical polygon: the integral of omega over it when ``sign`` is
     the sign of its orientation (chapter 1's edge formula). Edges of zero length add
-    nothing."""
+    nothing. (Polygons are addressed by index, here and below: a view of an array costs
+    more than the arithmetic.)"""
     mx = my = mz = 0.0
-    bx, by, bz = Pc[k - 1, 0], Pc[k - 1, 1], Pc[k - 1, 2]
+    bx, by, bz = Pc[q, k - 1, 0], Pc[q, k - 1, 1], Pc[q, k - 1, 2]
     for j in range(k):
         ax, ay, az = bx, by, bz
-        bx, by, bz = Pc[j, 0], Pc[j, 1], Pc[j, 2]
+        bx, by, bz = Pc[q, j, 0], Pc[q, j, 1], Pc[q, j, 2]
         cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
         length = math.sqrt(cx * cx + cy * cy + cz * cz)
         if length == 0.0:
@@ -881,7 +897,7 @@ def _polygon_mean_vector(Pc, k, sign, out):
     out[2] += 0.5 * sign * mz
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
 def _split_piece(Pc, k, hx, hy, hz, inner, outer):
     """Sutherland-Hodgman with the great circle of normal h = (hx, hy, hz) on the piece Pc[:k]
     (directions, any lengths): the part with omega . h >= 0 into ``inner``, the rest into
@@ -896,33 +912,35 @@ def _split_piece(Pc, k, hx, hy, hz, inner, outer):
         return k, 0
     if hi <= CLIP_EPS:
         return 0, k
-    if k >= MAX_CORNERS - 1:
+    if k >= MAX_CORNERS - 2:
         return -1, -1
     ni = no = 0
     bx, by, bz = Pc[k - 1, 0], Pc[k - 1, 1], Pc[k - 1, 2]
     fb = bx * hx + by * hy + bz * hz
+    # Without branches on the signs (they are unpredictable): every candidate corner is
+    # written, and the counts advance only past those that belong to the part.
     for j in range(k):               # the edge from corner j - 1 (a) to corner j (b)
         ax, ay, az, fa = bx, by, bz, fb
         bx, by, bz = Pc[j, 0], Pc[j, 1], Pc[j, 2]
         fb = bx * hx + by * hy + bz * hz
-        if (fa >= 0.0) != (fb >= 0.0):
-            # where the chord crosses the plane: a direction of the great circle, between a and b
-            lam = fa / (fa - fb)
-            x, y, z = ax + lam * (bx - ax), ay + lam * (by - ay), az + lam * (bz - az)
-            inner[ni, 0], inner[ni, 1], inner[ni, 2] = x, y, z
-            outer[no, 0], outer[no, 1], outer[no, 2] = x, y, z
-            ni += 1
-            no += 1
-        if fb >= 0.0:
-            inner[ni, 0], inner[ni, 1], inner[ni, 2] = bx, by, bz
-            ni += 1
-        else:
-            outer[no, 0], outer[no, 1], outer[no, 2] = bx, by, bz
-            no += 1
+        # where the chord crosses the plane: a direction of the great circle, between a and b
+        # (used only when a and b lie on different sides, so that fa - fb is not 0)
+        crosses = (fa >= 0.0) != (fb >= 0.0)
+        lam = fa / (fa - fb) if crosses else 0.0
+        x, y, z = ax + lam * (bx - ax), ay + lam * (by - ay), az + lam * (bz - az)
+        inner[ni, 0], inner[ni, 1], inner[ni, 2] = x, y, z
+        outer[no, 0], outer[no, 1], outer[no, 2] = x, y, z
+        ni += crosses
+        no += crosses
+        keep = fb >= 0.0
+        inner[ni, 0], inner[ni, 1], inner[ni, 2] = bx, by, bz
+        outer[no, 0], outer[no, 1], outer[no, 2] = bx, by, bz
+        ni += keep
+        no += 1 - keep
     return ni, no
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
 def _copy_corners(src, k, dst):
     """dst[:k] = src[:k] for corner lists (k, 3)."""
     for c in range(k):
@@ -946,7 +964,7 @@ def _outside_a_half_space(P, k, g, G):
     return False
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
 def _corners(Uv, F, j, C):
     """C (3, 3): the unit directions of triangle j's corners."""
     for c in range(3):
@@ -954,8 +972,8 @@ def _corners(Uv, F, j, C):
         C[c, 0], C[c, 1], C[c, 2] = Uv[v, 0], Uv[v, 1], Uv[v, 2]
 
 
-@njit(**_JIT)
-def _shadows(f, i, cands, count, Uv, F, Gb, H, shadow, counts, corners, inner, outer):
+@njit(inline='always', **_JIT)
+def _shadows(f, i, cands, need, count, Uv, F, Gb, H, shadow, counts, corners, inner, outer):
     """Each candidate's shadow on the front triangle f (the i-th front): f's cone cut by
     the four half-spaces of ``cands[i, q]`` (``H[i, q]`` and ``Gb[cands[i, q]]``, see
     :func:`_hidden_part`);
@@ -970,7 +988,10 @@ def _shadows(f, i, cands, count, Uv, F, Gb, H, shadow, counts, corners, inner, o
             for x in range(3):
                 P[c, x] = Uv[F[f, c], x]
         k = 3
+        cut = need[i, q]
         for side in range(4):
+            if not (cut >> side) & 1:     # f lies inside this half-space: nothing to cut
+                continue
             if side == 0:
                 hx, hy, hz = H[i, q, 0], H[i, q, 1], H[i, q, 2]
             else:
@@ -994,24 +1015,31 @@ def _shadows(f, i, cands, count, Uv, F, Gb, H, shadow, counts, corners, inner, o
                     shadow[found, c, x] = P[c, x]
             counts[0, found] = k
             counts[1, found] = b
+            counts[2, found] = q
             found += 1
     return found
 
 
-@njit(**_JIT)
-def _separated(A, ka, B, kb, sign):
-    """Whether an edge's great circle of the convex piece A[:ka] (orientation ``sign``)
-    has all of B[:kb] on its outer side, up to CLIP_EPS: then the two do not overlap (they
-    may share an edge)."""
+@njit(inline='always', **_JIT)
+def _edge_normal(S, q, a, b):
+    """S[q, a] x S[q, b]: the normal of the great circle through two corners."""
+    return (S[q, a, 1] * S[q, b, 2] - S[q, a, 2] * S[q, b, 1], S[q, a, 2] * S[q, b, 0] - S[q, a, 0] * S[q, b, 2],
+            S[q, a, 0] * S[q, b, 1] - S[q, a, 1] * S[q, b, 0])
+
+
+@njit(inline='always', **_JIT)
+def _separated(S, a, ka, b, kb, sign):
+    """Whether an edge's great circle of the convex piece S[a, :ka] (orientation ``sign``)
+    has all of S[b, :kb] on its outer side, up to CLIP_EPS: then the two do not overlap
+    (they may share an edge)."""
     for j in range(ka):
-        a, b = A[j], A[(j + 1) % ka]
-        nx, ny, nz = a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]
+        nx, ny, nz = _edge_normal(S, a, j, (j + 1) % ka)
         length = math.sqrt(nx * nx + ny * ny + nz * nz)
         if length < TINY_EDGE:        # its great circle is rounding noise: no test
             continue
         outside = True
         for i in range(kb):
-            if sign * (nx * B[i, 0] + ny * B[i, 1] + nz * B[i, 2]) > CLIP_EPS * length:
+            if sign * (nx * S[b, i, 0] + ny * S[b, i, 1] + nz * S[b, i, 2]) > CLIP_EPS * length:
                 outside = False
                 break
         if outside:
@@ -1019,24 +1047,92 @@ def _separated(A, ka, B, kb, sign):
     return False
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
+def _may_overlap(shadow, counts, i, j, sign, adjacent, axis, cs):
+    """Whether the convex shadows shadow[i] and shadow[j] (corner counts counts[0],
+    cast by the back triangles counts[1]) may overlap. Two back triangles that share an
+    edge lie on either side of its great circle, and two whose bounding cones (axis, cs)
+    do not meet are apart: their shadows need no test."""
+    b1, b2 = counts[1, i], counts[1, j]
+    if adjacent[b1, 0] == b2 or adjacent[b1, 1] == b2 or adjacent[b1, 2] == b2:
+        return False
+    c1, c2 = cs[b1, 0], cs[b2, 0]     # the cones meet (see _cones_meet)
+    if c1 + c2 > 0.0 and axis[b1, 0] * axis[b2, 0] + axis[b1, 1] * axis[b2, 1] + axis[b1, 2] * axis[b2, 2] \
+            < c1 * c2 - cs[b1, 1] * cs[b2, 1]:
+        return False
+    ki, kj = counts[0, i], counts[0, j]
+    return not (_separated(shadow, i, ki, j, kj, sign) or _separated(shadow, j, kj, i, ki, sign))
+
+
+@njit(inline='always', **_JIT)
 def _shadows_overlap(shadow, counts, n, sign, adjacent, axis, cs):
-    """Whether two of the convex pieces shadow[:n] (corner counts counts[0, :n], cast by
-    the back triangles counts[1, :n]) overlap. Two back triangles that share an edge
-    (``adjacent`` (t, 3): each triangle's neighbours) lie on either side of its great
-    circle, and two whose bounding cones (axis, cs) do not meet are apart: their shadows
-    need no test."""
-    for i in range(n):
-        for j in range(i + 1, n):
-            b1, b2 = counts[1, i], counts[1, j]
-            if adjacent[b1, 0] == b2 or adjacent[b1, 1] == b2 or adjacent[b1, 2] == b2:
-                continue
-            if not _cones_meet(axis[b1], cs[b1, 0], cs[b1, 1], axis[b2], cs[b2, 0], cs[b2, 1]):
-                continue
-            ki, kj = counts[0, i], counts[0, j]
-            if not (_separated(shadow[i], ki, shadow[j], kj, sign) or _separated(shadow[j], kj, shadow[i], ki, sign)):
+    """Whether two of the convex shadows shadow[:n] may overlap (:func:`_may_overlap`)."""
+    for j in range(1, n):
+        for i in range(j):
+            if _may_overlap(shadow, counts, i, j, sign, adjacent, axis, cs):
                 return True
     return False
+
+
+@njit(inline='always', **_JIT)
+def _union_mean_vector(f, shadow, counts, n, sign, adjacent, axis, cs, H, Gb, need, buf, kc, inner, outer, corners, m):
+    """m (3,) += the integral of omega over the union of the convex shadows shadow[:n] on
+    the f-th front (orientation ``sign``), as the sum over j of shadow j minus the shadows
+    before it. Shadow i is cast by back counts[1, i], the candidate counts[2, i] of
+    front f: the half-spaces of H[f, q] and Gb[b] that cut f (need[f, q]). Each piece of
+    shadow j is cut by those of every earlier shadow that may overlap it: the parts
+    outside one stay, the part inside all of them goes (as the reference takes shadows
+    away from the whole front). Scratch: buf (2, MAX_PIECES, MAX_CORNERS, 3) and kc (2,
+    MAX_PIECES), the pieces before and after one earlier shadow; inner, outer, corners
+    (MAX_CORNERS, 3). Returns False when the scratch is too small."""
+    for j in range(n):
+        for c in range(counts[0, j]):
+            for x in range(3):
+                buf[0, 0, c, x] = shadow[j, c, x]
+        kc[0, 0] = counts[0, j]
+        pieces, side = 1, 0
+        for i in range(j):
+            if not _may_overlap(shadow, counts, i, j, sign, adjacent, axis, cs):
+                continue
+            b, q = counts[1, i], counts[2, i]
+            cut = need[f, q]
+            out = 0
+            for p in range(pieces):
+                k = kc[side, p]
+                for c in range(k):
+                    for x in range(3):
+                        corners[c, x] = buf[side, p, c, x]
+                for plane in range(4):
+                    if not (cut >> plane) & 1:   # f (so the piece) lies inside this half-space
+                        continue
+                    if plane == 0:
+                        hx, hy, hz = H[f, q, 0], H[f, q, 1], H[f, q, 2]
+                    else:
+                        hx, hy, hz = Gb[b, plane - 1, 0], Gb[b, plane - 1, 1], Gb[b, plane - 1, 2]
+                    ki, ko = _split_piece(corners, k, hx, hy, hz, inner, outer)
+                    if ki < 0 or out + 1 >= MAX_PIECES:
+                        return False
+                    if ko > 0:                # outside this half-space: not in shadow i, stays
+                        src = corners if ki == 0 else outer
+                        for c in range(ko):
+                            for x in range(3):
+                                buf[1 - side, out, c, x] = src[c, x]
+                        kc[1 - side, out] = ko
+                        out += 1
+                    if ki == 0:
+                        break
+                    if ko > 0:
+                        for c in range(ki):
+                            for x in range(3):
+                                corners[c, x] = inner[c, x]
+                        k = ki
+            side = 1 - side
+            pieces = out
+            if pieces == 0:
+                break
+        for p in range(pieces):
+            _polygon_mean_vector(buf[side], p, kc[side, p], sign, m)
+    return True
 
 
 @njit(**_JIT)
@@ -1098,68 +1194,68 @@ def _hidden_part(f, cands, count, Uv, F, Gb, H, sign, pieces, corners, other, co
     return n
 
 
-@njit(**_JIT)
+@njit(inline='always', **_JIT)
 def _candidates(F, Uv, Nt, s, backs):
     """For every front triangle, the back triangles s.backs[:backs] that may hide part of
     it: s.fronts[:k] the fronts, s.ncand[i] how many backs may hide s.fronts[i], which
-    (s.cands[i]) and the unit normals of their great circles "b nearer" (s.H[i]). The
-    tests run over all fronts at once per back (loops that vectorise): the bounding cones
-    meet; "b nearer" (omega . g > 0) at a corner of each, that is a corner of f beyond b's
+    (s.cands[i]) and the unit normals of their great circles "b nearer" (s.H[i]). Per
+    back, the bounding cones are tested against all fronts at once (a loop that
+    vectorises); the few fronts whose cones meet b's then face the exact tests, cheapest
+    first: "b nearer" (omega . g > 0) somewhere in both, that is a corner of f beyond b's
     plane and a corner of b in front of f's plane; neither triangle's corners all outside
     one of the other's edge planes. Returns k, or -1 when a front has more than
     MAX_CANDIDATES candidates."""
     k = 0
+    fr = s.fr
     for j in range(F.shape[0]):
         if s.facing[j] > 0:
             s.fronts[k] = j
             s.ax[0, k], s.ax[1, k], s.ax[2, k] = s.axis[j, 0], s.axis[j, 1], s.axis[j, 2]
             s.ax[3, k], s.ax[4, k] = s.cs[j, 0], s.cs[j, 1]
-            s.fc3[0, k], s.fc3[1, k], s.fc3[2, k] = F[j, 0], F[j, 1], F[j, 2]
-            s.ax[5, k], s.ax[6, k], s.ax[7, k] = s.nd[j, 0], s.nd[j, 1], s.nd[j, 2]
             for c in range(3):
                 for x in range(3):
-                    s.ax[8 + 3 * c + x, k] = Uv[F[j, c], x]        # corner directions
-                    s.ax[17 + 3 * c + x, k] = s.G[j, c, x]         # inward edge normals
+                    fr[k, 3 * c + x] = Uv[F[j, c], x]          # corner directions
+                    fr[k, 9 + 3 * c + x] = s.G[j, c, x]        # inward edge normals
             s.ncand[k] = 0
             k += 1
-    fx, fy, fz, fc, fs, nfx, nfy, nfz = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4], s.ax[5], s.ax[6], s.ax[7]
-    meet, fronts, nd, G, ncand, cands, H, ax = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H, s.ax
-    Cb, beyond, Wv = s.Cb, s.beyond, s.Wv
-    c0, c1, c2 = s.fc3[0], s.fc3[1], s.fc3[2]
+    fx, fy, fz, fc, fs = s.ax[0], s.ax[1], s.ax[2], s.ax[3], s.ax[4]
+    meet, fronts, nd, G, ncand, cands, H = s.meet, s.fronts, s.nd, s.G, s.ncand, s.cands, s.H
+    Cb, code, Wv, need = s.Cb, s.code, s.Wv, s.need
     for q in range(backs):
         b = s.backs[q]
         bx, by, bz, bc, bs = s.axis[b, 0], s.axis[b, 1], s.axis[b, 2], s.cs[b, 0], s.cs[b, 1]
-        _corners(Uv, F, b, Cb)
-        # 1 / rho on b's plane at each vertex's direction: above 1, the vertex lies beyond it
-        nbx, nby, nbz = nd[b, 0], nd[b, 1], nd[b, 2]
-        # and b's corners: one below 1 on f's plane lies in front of it
-        wx0, wy0, wz0 = Wv[F[b, 0], 0], Wv[F[b, 0], 1], Wv[F[b, 0], 2]
-        wx1, wy1, wz1 = Wv[F[b, 1], 0], Wv[F[b, 1], 1], Wv[F[b, 1], 2]
-        wx2, wy2, wz2 = Wv[F[b, 2], 0], Wv[F[b, 2], 1], Wv[F[b, 2], 2]
-        for v in range(Wv.shape[0]):
-            beyond[v] = Wv[v, 0] * nbx + Wv[v, 1] * nby + Wv[v, 2] * nbz > 1.0 + PLANE_EPS
         for i in range(k):            # the cones meet (half-angles adding up to pi or more: always)
-            meet[i] = ((fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)) \
-                & (beyond[c0[i]] | beyond[c1[i]] | beyond[c2[i]]) \
-                & ((wx0 * nfx[i] + wy0 * nfy[i] + wz0 * nfz[i] < 1.0 - PLANE_EPS)
-                   | (wx1 * nfx[i] + wy1 * nfy[i] + wz1 * nfz[i] < 1.0 - PLANE_EPS)
-                   | (wx2 * nfx[i] + wy2 * nfy[i] + wz2 * nfz[i] < 1.0 - PLANE_EPS))
-        # Neither triangle outside an edge plane of the other (the same for all fronts).
-        for e in range(3):
-            gx, gy, gz = G[b, e, 0], G[b, e, 1], G[b, e, 2]
-            for i in range(k):        # f's corners outside b's edge plane e
-                meet[i] &= ((ax[8, i] * gx + ax[9, i] * gy + ax[10, i] * gz > CLIP_EPS)
-                            | (ax[11, i] * gx + ax[12, i] * gy + ax[13, i] * gz > CLIP_EPS)
-                            | (ax[14, i] * gx + ax[15, i] * gy + ax[16, i] * gz > CLIP_EPS))
-            ex, ey, ez = 17 + 3 * e, 18 + 3 * e, 19 + 3 * e
-            for i in range(k):        # b's corners outside f's edge plane e
-                meet[i] &= ((Cb[0, 0] * ax[ex, i] + Cb[0, 1] * ax[ey, i] + Cb[0, 2] * ax[ez, i] > CLIP_EPS)
-                            | (Cb[1, 0] * ax[ex, i] + Cb[1, 1] * ax[ey, i] + Cb[1, 2] * ax[ez, i] > CLIP_EPS)
-                            | (Cb[2, 0] * ax[ex, i] + Cb[2, 1] * ax[ey, i] + Cb[2, 2] * ax[ez, i] > CLIP_EPS))
+            meet[i] = (fc[i] + bc <= 0.0) | (fx[i] * bx + fy[i] * by + fz[i] * bz >= fc[i] * bc - fs[i] * bs)
+        _corners(Uv, F, b, Cb)
+        # Per vertex, once per back: bit e (0, 1, 2) when its direction lies outside b's edge
+        # plane e (within CLIP_EPS), bit 3 when it lies beyond b's plane (1 / rho on b's
+        # plane above 1).
+        nbx, nby, nbz = nd[b, 0], nd[b, 1], nd[b, 2]
+        g0x, g0y, g0z = G[b, 0, 0], G[b, 0, 1], G[b, 0, 2]
+        g1x, g1y, g1z = G[b, 1, 0], G[b, 1, 1], G[b, 1, 2]
+        g2x, g2y, g2z = G[b, 2, 0], G[b, 2, 1], G[b, 2, 2]
+        for v in range(Wv.shape[0]):
+            code[v] = (Uv[v, 0] * g0x + Uv[v, 1] * g0y + Uv[v, 2] * g0z <= CLIP_EPS) \
+                | ((Uv[v, 0] * g1x + Uv[v, 1] * g1y + Uv[v, 2] * g1z <= CLIP_EPS) << 1) \
+                | ((Uv[v, 0] * g2x + Uv[v, 1] * g2y + Uv[v, 2] * g2z <= CLIP_EPS) << 2) \
+                | ((Wv[v, 0] * nbx + Wv[v, 1] * nby + Wv[v, 2] * nbz > 1.0 + PLANE_EPS) << 3)
+        b0, b1, b2 = F[b, 0], F[b, 1], F[b, 2]
         for i in range(k):
             if not meet[i]:
                 continue
             f = fronts[i]
+            k0, k1, k2 = code[F[f, 0]], code[F[f, 1]], code[F[f, 2]]
+            # f's corners all outside one of b's edge planes, or none beyond b's plane
+            if (k0 & k1 & k2 & 7) != 0 or ((k0 | k1 | k2) & 8) == 0:
+                continue
+            # a corner of b below 1 on f's plane lies in front of it
+            if not (Wv[b0, 0] * nd[f, 0] + Wv[b0, 1] * nd[f, 1] + Wv[b0, 2] * nd[f, 2] < 1.0 - PLANE_EPS
+                    or Wv[b1, 0] * nd[f, 0] + Wv[b1, 1] * nd[f, 1] + Wv[b1, 2] * nd[f, 2] < 1.0 - PLANE_EPS
+                    or Wv[b2, 0] * nd[f, 0] + Wv[b2, 1] * nd[f, 1] + Wv[b2, 2] * nd[f, 2] < 1.0 - PLANE_EPS):
+                continue
+            # b's corners all outside one of f's edge planes
+            if _outside_edge_plane(fr, i, Cb):
+                continue
             gx, gy, gz = nd[b, 0] - nd[f, 0], nd[b, 1] - nd[f, 1], nd[b, 2] - nd[f, 2]
             length = math.sqrt(gx * gx + gy * gy + gz * gz)
             if length == 0.0:     # the same plane (cannot happen for a back and a front)
@@ -1168,9 +1264,50 @@ def _candidates(F, Uv, Nt, s, backs):
             if n >= MAX_CANDIDATES:
                 return -1
             cands[i, n] = b
+            # the half-spaces that cut f: "b nearer" unless all f's corners are beyond b's
+            # plane, edge plane e unless all are inside it by more than CLIP_EPS
+            need[i, n] = (((k0 & k1 & k2) >> 3) ^ 1) | ((k0 | k1 | k2) & 7) << 1
             H[i, n, 0], H[i, n, 1], H[i, n, 2] = gx / length, gy / length, gz / length
             ncand[i] = n + 1
     return k
+
+
+@njit(inline='always', **_JIT)
+def _outside_edge_plane(r, i, Cb):
+    """Whether the corners Cb (3, 3) of a back triangle all lie outside (within CLIP_EPS)
+    one of the unit edge planes r[i, 9:18] of the i-th front."""
+    for e in range(3):
+        outside = True
+        for c in range(3):
+            if Cb[c, 0] * r[i, 9 + 3 * e] + Cb[c, 1] * r[i, 10 + 3 * e] + Cb[c, 2] * r[i, 11 + 3 * e] > CLIP_EPS:
+                outside = False
+                break
+        if outside:
+            return True
+    return False
+
+
+@njit(inline='always', **_JIT)
+def _front_weights(F, Wv, fronts, k, ncand, mt, row):
+    """row (m,) += the weights M_f^-T mt[f] of the fronts[:k] (those with ncand -1 are
+    wholly hidden), clamped at 0 against rounding."""
+    for i in range(k):
+        if ncand[i] < 0:
+            continue
+        f = fronts[i]
+        i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
+        ax, ay, az = Wv[i0, 0], Wv[i0, 1], Wv[i0, 2]
+        bx, by, bz = Wv[i1, 0], Wv[i1, 1], Wv[i1, 2]
+        cx, cy, cz = Wv[i2, 0], Wv[i2, 1], Wv[i2, 2]
+        mx, my, mz = mt[f, 0], mt[f, 1], mt[f, 2]
+        # M^-T m by the cofactors (rows b x c, c x a, a x b over det M): >= 0 for m in f's cone
+        bcx, bcy, bcz = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
+        cax, cay, caz = cy * az - cz * ay, cz * ax - cx * az, cx * ay - cy * ax
+        abx, aby, abz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+        triple = ax * bcx + ay * bcy + az * bcz
+        row[i0] += max((bcx * mx + bcy * my + bcz * mz) / triple, 0.0)
+        row[i1] += max((cax * mx + cay * my + caz * mz) / triple, 0.0)
+        row[i2] += max((abx * mx + aby * my + abz * mz) / triple, 0.0)
 
 
 @njit(**_JIT)
@@ -1186,9 +1323,17 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
     _edge_quantities(Uv, edges, s.theta, s.sin_t, s.normal)
     backs = 0
+    solid = 0.0
     for j in range(t):
-        det = tri_sign[j, 0] * _dot3(Uv[F[j, 0]], s.normal[tri_edges[j, 0]])   # det[u0, u1, u2]
-        s.dist[j] = ct[j] - _dot3(Nt[j], o)                                        # > 0 front
+        i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
+        e0 = tri_edges[j, 0]
+        det = tri_sign[j, 0] * (Uv[i0, 0] * s.normal[e0, 0] + Uv[i0, 1] * s.normal[e0, 1]
+                                + Uv[i0, 2] * s.normal[e0, 2])                     # det[u0, u1, u2]
+        # the signed solid angle (van Oosterom and Strackee), for the winding number
+        solid += 2.0 * math.atan2(det, 1.0 + (Uv[i0, 0] * Uv[i1, 0] + Uv[i0, 1] * Uv[i1, 1] + Uv[i0, 2] * Uv[i1, 2])
+                                  + (Uv[i1, 0] * Uv[i2, 0] + Uv[i1, 1] * Uv[i2, 1] + Uv[i1, 2] * Uv[i2, 2])
+                                  + (Uv[i2, 0] * Uv[i0, 0] + Uv[i2, 1] * Uv[i0, 1] + Uv[i2, 2] * Uv[i0, 2]))
+        s.dist[j] = ct[j] - (Nt[j, 0] * o[0] + Nt[j, 1] * o[1] + Nt[j, 2] * o[2])   # > 0 front
         facing = 1 if orientation * det > IN_PLANE_EPS else (-1 if orientation * det < -IN_PLANE_EPS else 0)
         if facing * s.dist[j] <= 0.0:  # seen edge-on (det and plane disagree: rounding)
             facing = 0
@@ -1198,16 +1343,15 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
         for x in range(3):            # 1 / rho = omega . nd on the triangle's plane
             s.nd[j, x] = Nt[j, x] / s.dist[j]
         sign = 1.0 if det > 0 else -1.0
-        m = s.mt[j]
-        m[0] = m[1] = m[2] = 0.0
+        s.mt[j, 0] = s.mt[j, 1] = s.mt[j, 2] = 0.0
         for i in range(3):            # edge opposite corner i: u_{i+1} x u_{i-1} = tri_sign normal
             e = tri_edges[j, i]
             scale = sign * tri_sign[j, i] / s.sin_t[e]
             for x in range(3):
-                m[x] += 0.5 * scale * s.theta[e] * s.normal[e, x]
+                s.mt[j, x] += 0.5 * scale * s.theta[e] * s.normal[e, x]
                 # unit inward normals of the edge planes, in the order (0 1), (1 2), (2 0)
                 s.G[j, (i + 2) % 3, x] = scale * s.normal[e, x]
-        s.cs[j, 0], s.cs[j, 1] = _cone(Uv, F[j, 0], F[j, 1], F[j, 2], s.axis[j])
+        _cone_of(Uv, i0, i1, i2, s.axis, s.cs, j)
         if facing < 0:
             s.backs[backs] = j
             backs += 1
@@ -1215,46 +1359,29 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
         row[v] = 0.0
     fronts = _candidates(F, Uv, Nt, s, backs)
     if fronts < 0:
-        return False
+        return False, orientation * solid / (4.0 * math.pi)
+    sign = 1.0 if orientation > 0 else -1.0              # det[u0, u1, u2] of a front: orientation
     for i in range(fronts):
-        f = s.fronts[i]
         count = s.ncand[i]
-        a, b, c = Wv[F[f, 0]], Wv[F[f, 1]], Wv[F[f, 2]]
-        m = s.m
-        m[0], m[1], m[2] = s.mt[f, 0], s.mt[f, 1], s.mt[f, 2]
         if count > 0:
+            f = s.fronts[i]
             mh = s.mh
             mh[0] = mh[1] = mh[2] = 0.0
-            sign = 1.0 if orientation > 0 else -1.0      # det[u0, u1, u2] of a front: orientation
             # Usually the shadows on f do not overlap (that takes a ray through two back
             # triangles before f): then the hidden part is their sum, one clip each.
-            shadows = _shadows(f, i, s.cands, count, Uv, F, s.G, s.H, s.pieces, s.counts, s.corners, s.inner, s.outer)
+            shadows = _shadows(f, i, s.cands, s.need, count, Uv, F, s.G, s.H, s.pieces, s.counts, s.corners, s.inner, s.outer)
             if shadows < 0:
-                return False
+                return False, orientation * solid / (4.0 * math.pi)
             if _shadows_overlap(s.pieces, s.counts, shadows, sign, adjacent, s.axis, s.cs):
-                left = _hidden_part(f, s.cands[i], count, Uv, F, s.G, s.H[i], sign, s.pieces, s.corners, s.other,
-                                    s.counts, s.inner, s.outer, mh)
-                if left < 0:
-                    return False
-                if left == 0:
-                    continue                              # wholly hidden: no weight
+                if not _union_mean_vector(i, s.pieces, s.counts, shadows, sign, adjacent, s.axis, s.cs, s.H, s.G,
+                                          s.need, s.buf, s.kc, s.inner, s.outer, s.corners, mh):
+                    return False, orientation * solid / (4.0 * math.pi)
             else:
                 for q in range(shadows):
-                    _polygon_mean_vector(s.pieces[q], s.counts[0, q], sign, mh)
+                    _polygon_mean_vector(s.pieces, q, s.counts[0, q], sign, mh)
             for x in range(3):
-                m[x] -= mh[x]
-        triple = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) \
-            + a[2] * (b[0] * c[1] - b[1] * c[0])
-        # M^-T m by the cofactors (rows b x c, c x a, a x b over det M): >= 0 for m in f's cone
-        w0 = ((b[1] * c[2] - b[2] * c[1]) * m[0] + (b[2] * c[0] - b[0] * c[2]) * m[1]
-              + (b[0] * c[1] - b[1] * c[0]) * m[2]) / triple
-        w1 = ((c[1] * a[2] - c[2] * a[1]) * m[0] + (c[2] * a[0] - c[0] * a[2]) * m[1]
-              + (c[0] * a[1] - c[1] * a[0]) * m[2]) / triple
-        w2 = ((a[1] * b[2] - a[2] * b[1]) * m[0] + (a[2] * b[0] - a[0] * b[2]) * m[1]
-              + (a[0] * b[1] - a[1] * b[0]) * m[2]) / triple
-        row[F[f, 0]] += max(w0, 0.0)
-        row[F[f, 1]] += max(w1, 0.0)
-        row[F[f, 2]] += max(w2, 0.0)
+                s.mt[f, x] -= mh[x]
+    _front_weights(F, Wv, s.fronts, fronts, s.ncand, s.mt, row)
     if backs > 0:
         # The pieces tile the visible directions up to rounding; restore sum w_i (v_i - o) = 0.
         for v in range(nv):
@@ -1266,11 +1393,11 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
         total += row[v]
     for v in range(nv):
         row[v] /= total
-    return True
+    return True, orientation * solid / (4.0 * math.pi)
 
 
 _ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs backs cands H "
-                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb fc3 beyond")
+                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb fc3 code fr buf kc need")
 
 
 @njit(**_JIT)
@@ -1290,22 +1417,24 @@ def _exact_scratch(nv, t, e):
                          np.empty(3), np.empty(3),
                          np.empty((nv, 3)), np.empty((MAX_PIECES, MAX_CORNERS, 3)),
                          np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
-                         np.empty((2, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
+                         np.empty((3, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
                          np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((26, t)),
                          np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)),
                          np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
-                         np.empty(nv, dtype=np.bool_))
+                         np.empty(nv, dtype=np.int64), np.empty((t, 18)),
+                         np.empty((2, MAX_PIECES, MAX_CORNERS, 3)), np.empty((2, MAX_PIECES), dtype=np.int64),
+                         np.empty((t, MAX_CANDIDATES), dtype=np.int64))
 
 
 @njit(parallel=True, **_JIT)
-def _exact_kernel(P, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok):
+def _exact_kernel(P, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok, wn):
     """Fill W (n, m) and ok (n,) (False: the point needs the fallback); each thread takes
     a contiguous share of the points P (n, 3)."""
     n, nv, t = P.shape[0], V.shape[0], F.shape[0]
     for k in prange(workers):
         s = _exact_scratch(nv, t, edges.shape[0])
         for p in range(k * n // workers, (k + 1) * n // workers):
-            ok[p] = _exact_point(P[p], V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, W[p])
+            ok[p], wn[p] = _exact_point(P[p], V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, W[p])
 
 
 def triangle_neighbours(F):
@@ -1354,7 +1483,6 @@ def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
     """
     P = as_points(P)
     V, F = as_cage(V, F, require_outward=False)
-    require_inside(P, V, F, "Positive mean value coordinates")
     W = np.empty((len(P), len(V)))
     if len(P) == 0:
         return W
@@ -1363,10 +1491,14 @@ def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
     N /= np.linalg.norm(N, axis=1, keepdims=True)
     c = np.einsum("tx,tx->t", N, V[F[:, 0]])
     edges, tri_edges, tri_sign = cage_edges(F)
-    ok = np.empty(len(P), dtype=np.bool_)
+    ok, wn = np.empty(len(P), dtype=np.bool_), np.empty(len(P))
     with numba_threads(threads) as threads:
         _exact_kernel(P, V, F, triangle_neighbours(F), edges, tri_edges, tri_sign, np.ascontiguousarray(N), c, orientation,
-                      cage_scale(V), min(threads, len(P)), W, ok)
+                      cage_scale(V), min(threads, len(P)), W, ok, wn)
+        # The kernel's winding numbers are 1 to rounding inside; any other value (or NaN,
+        # at a vertex) sends all points to the full check, which names the first bad one.
+        if not (np.abs(wn - 1.0) <= 1e-6).all():
+            require_inside(P, V, F, "Positive mean value coordinates")
         if not ok.all():
             W[~ok] = corrected_positive_mean_value_coordinates_fast(P[~ok], V, F, threads=threads)
     return W
