@@ -40,8 +40,8 @@ reference's adaptive pieces, in the reference's order (agreement to 1e-12 in the
 file). Last, the exact method (``exact_positive_mean_value_coordinates_fast``, the
 reference's ``exact_positive_mean_value_coordinates``): no sampling at all, each front
 triangle's visible part clipped on the sphere and weighted in closed form; on the ant about
-4.4 times chapter 1's MVC's CPU time, as much as the cube map at resolution 32
-(``benchmarks/bench_pmvc.py``).
+2.8 times chapter 1's MVC's CPU time, less than the cube map at resolution 32 (4.5 times;
+``benchmarks/bench_pmvc.py``).
 
 The threads (``prange``) share the points out; each point is computed by the same
 operations whatever the thread, so the result does not depend on the number of threads.
@@ -843,14 +843,23 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
 # each shadow stay). Here the usual case is cheaper: two shadows on f overlap only where a
 # ray crosses two back triangles before f, so each shadow is clipped once and their mean
 # vectors are summed, unless a pairwise test (:func:`_shadows_overlap`) finds two that may
-# overlap; then f is done as in the reference (:func:`_hidden_part`). On the ant's cage
-# that is about 12 of the 110 partly hidden front triangles of a point. Where the time
-# goes (ant, per point, in units of chapter 1's MVC time): what every triangle looks like
-# from the point (angles, mean vectors, edge planes, cones) 0.9; the pairs (back, front)
-# that may hide (bounding cones, plane tests and edge planes, over all fronts at once per
-# back: of 26 x 174 pairs about 650 pass the cones, 455 the plane tests, 147 the edge
-# planes) 1.5; clipping the shadows and their mean vectors 1.4; the overlap tests and the
-# subtraction where they fail 0.5.
+# overlap (about 11 of the 55 fronts with shadows of a point on the ant's cage); then the
+# union is the sum of each shadow minus the earlier ones it may overlap
+# (:func:`_union_mean_vector`), which cuts a few small pieces instead of the whole front.
+#
+# Where the time goes (ant, 30,000 points, one thread, in units of chapter 1's compiled
+# MVC, measured by leaving each part out): what every triangle looks like from the point
+# (angles, mean vectors, edge planes, cones, the winding number) with the final weights
+# 0.7; the pairs (back, front) that may hide 0.8 (of 26 x 174 pairs about 610 pass the
+# cones, 140 all the tests); clipping the shadows 0.5; their mean vectors 0.25; the overlap
+# tests 0.3 and the unions 0.4. What made it fast, from 4.4 to 2.8 times MVC: the helpers
+# are inlined (``inline='always'``: a call between compiled functions that passes arrays
+# costs more than a clip), polygons are addressed by index (a view of an array costs a
+# reference count), the clipping writes every corner and advances its counts instead of
+# branching on signs nobody can predict, per-vertex codes (:func:`_candidates`) replace most
+# pair tests by bit operations and say which half-spaces need no clipping at all, and the
+# winding number that checks the points comes from the kernel's own solid angles instead of
+# a second pass over all triangles.
 
 #: Pieces of one front triangle, corners of one piece and back triangles that may hide one
 #: front triangle the compiled kernel has room for; a point that needs more (none of the
@@ -858,6 +867,12 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
 MAX_PIECES = 128
 MAX_CORNERS = 24
 MAX_CANDIDATES = 64
+
+#: A point whose unit directions to a triangle's corners have a triple product below this
+#: (about its distance to the plane over theirs), with the triangle around it, is on the
+#: triangle: rounding alone puts a face's centroid 1e-15 off its plane, the course's
+#: hardest interior points lie 1e-12 of the size inside.
+ON_TRIANGLE_DET = 1e-14
 
 #: A piece whose corners all lie within CLIP_EPS (in angle) of a shadow's great circle, on
 #: its inner side, is not split by it: slivers of that width change no weight by more than
@@ -941,30 +956,6 @@ def _split_piece(Pc, k, hx, hy, hz, inner, outer):
 
 
 @njit(inline='always', **_JIT)
-def _copy_corners(src, k, dst):
-    """dst[:k] = src[:k] for corner lists (k, 3)."""
-    for c in range(k):
-        for x in range(3):
-            dst[c, x] = src[c, x]
-
-
-@njit(**_JIT)
-def _outside_a_half_space(P, k, g, G):
-    """Whether the piece P[:k] lies outside (within CLIP_EPS) the great circle g (3,) or
-    one of the three G (3, 3): then it cannot meet the shadow they bound."""
-    for s in range(4):
-        h = g if s == 0 else G[s - 1]
-        outside = True
-        for j in range(k):
-            if _dot3(P[j], h) > CLIP_EPS:
-                outside = False
-                break
-        if outside:
-            return True
-    return False
-
-
-@njit(inline='always', **_JIT)
 def _corners(Uv, F, j, C):
     """C (3, 3): the unit directions of triangle j's corners."""
     for c in range(3):
@@ -975,11 +966,11 @@ def _corners(Uv, F, j, C):
 @njit(inline='always', **_JIT)
 def _shadows(f, i, cands, need, count, Uv, F, Gb, H, shadow, counts, corners, inner, outer):
     """Each candidate's shadow on the front triangle f (the i-th front): f's cone cut by
-    the four half-spaces of ``cands[i, q]`` (``H[i, q]`` and ``Gb[cands[i, q]]``, see
-    :func:`_hidden_part`);
-    the non-empty ones into shadow[:s], their corner counts into counts[0, :s] and the back
-    triangles that cast them into counts[1, :s]. Returns s,
-    or -1 when the scratch is too small."""
+    the four half-spaces of ``cands[i, q]`` (``H[i, q]`` and ``Gb[cands[i, q]]``), those
+    that cut f (``need[i, q]``, see :func:`_candidates`);
+    the non-empty ones into shadow[:s], their corner counts into counts[0, :s], the back
+    triangles that cast them into counts[1, :s] and their candidate numbers q into
+    counts[2, :s]. Returns s, or -1 when the scratch is too small."""
     found = 0
     P = corners
     for q in range(count):
@@ -1135,65 +1126,6 @@ def _union_mean_vector(f, shadow, counts, n, sign, adjacent, axis, cs, H, Gb, ne
     return True
 
 
-@njit(**_JIT)
-def _hidden_part(f, cands, count, Uv, F, Gb, H, sign, pieces, corners, other, counts, inner, outer, m_hidden):
-    """The integral of omega over the part of front triangle f hidden by the back
-    triangles ``cands[:count]``, into m_hidden (3,). Gb (t, 3, 3): the triangles' unit
-    inward edge normals; H (count, 3): the unit normal of each candidate's great circle
-    "b nearer than f". Scratch: pieces, other (MAX_PIECES, MAX_CORNERS, 3), counts (2,
-    MAX_PIECES), inner, outer (MAX_CORNERS, 3). Returns the number of visible pieces left
-    (0: f is wholly hidden), or -1 when the scratch is too small."""
-    for c in range(3):
-        for x in range(3):
-            pieces[0, c, x] = Uv[F[f, c], x]
-    counts[0, 0] = 3
-    n = 1
-    cur, nxt = pieces, other
-    side = 0
-    for q in range(count):
-        b = cands[q]
-        out = 0
-        for p in range(n):
-            k = counts[side, p]
-            P = cur[p]
-            if _outside_a_half_space(P, k, H[q], Gb[b]):
-                hidden = False
-            else:
-                # Walk the shadow's four half-spaces: the part outside each one stays visible,
-                # the part inside all four is hidden.
-                hidden = True
-                mark = out
-                for s in range(4):
-                    h = H[q] if s == 0 else Gb[b, s - 1]
-                    ki, ko = _split_piece(P, k, h[0], h[1], h[2], inner, outer)
-                    if ki < 0 or out + 1 >= MAX_PIECES:
-                        return -1
-                    if ki == 0:           # outside the shadow after all: no fragments
-                        hidden = False
-                        out = mark
-                        break
-                    if ko > 0:
-                        _copy_corners(outer, ko, nxt[out])
-                        counts[1 - side, out] = ko
-                        out += 1
-                        _copy_corners(inner, ki, corners)
-                        P, k = corners, ki
-            if hidden:
-                _polygon_mean_vector(P, k, sign, m_hidden)
-            else:                         # the piece stays visible, whole
-                if out >= MAX_PIECES:
-                    return -1
-                _copy_corners(cur[p], counts[side, p], nxt[out])
-                counts[1 - side, out] = counts[side, p]
-                out += 1
-        cur, nxt = nxt, cur
-        side = 1 - side
-        n = out
-        if n == 0:
-            break
-    return n
-
-
 @njit(inline='always', **_JIT)
 def _candidates(F, Uv, Nt, s, backs):
     """For every front triangle, the back triangles s.backs[:backs] that may hide part of
@@ -1311,9 +1243,28 @@ def _front_weights(F, Wv, fronts, k, ncand, mt, row):
 
 
 @njit(**_JIT)
+def _barycentric(Wv, F, j, Nt, row):
+    """row (m,) = the barycentric coordinates, on triangle j, of the point (corners Wv
+    (m, 3) relative to it) projected on the triangle's plane (unit normal Nt[j]),
+    clamped at 0."""
+    n = Nt[j]
+    lam = np.empty(3)
+    for c in range(3):
+        a, b = Wv[F[j, (c + 1) % 3]], Wv[F[j, (c + 2) % 3]]
+        lam[c] = (a[1] * b[2] - a[2] * b[1]) * n[0] + (a[2] * b[0] - a[0] * b[2]) * n[1] \
+            + (a[0] * b[1] - a[1] * b[0]) * n[2]
+    lam = np.maximum(lam, 0.0)
+    lam /= lam.sum()
+    for c in range(3):
+        row[F[j, c]] += lam[c]
+
+
+@njit(**_JIT)
 def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, row):
-    """One point's exact PMVC into row (m,); returns False when the scratch ``s`` was too
-    small (the caller then uses the sampled method for this point).
+    """One point's exact PMVC into row (m,). Returns (ok, w): ok False when the scratch
+    ``s`` was too small (the caller then uses the sampled method for this point), w the
+    point's winding number from the same solid angles (1 inside; NaN for a point on a
+    triangle or a vertex).
 
     adjacent (t, 3): the triangles across each triangle's edges; Nt (t, 3) unit outward
     normals of the triangles' planes, ct (t,) their offsets (``x . Nt = ct`` on the
@@ -1322,17 +1273,26 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     Wv, Uv = s.Wv, s.Uv
     _distances_and_directions(o[0], o[1], o[2], V, Wv, s.dv, Uv)
     _edge_quantities(Uv, edges, s.theta, s.sin_t, s.normal)
-    backs = 0
+    backs, on = 0, -1
     solid = 0.0
     for j in range(t):
         i0, i1, i2 = F[j, 0], F[j, 1], F[j, 2]
         e0 = tri_edges[j, 0]
         det = tri_sign[j, 0] * (Uv[i0, 0] * s.normal[e0, 0] + Uv[i0, 1] * s.normal[e0, 1]
                                 + Uv[i0, 2] * s.normal[e0, 2])                     # det[u0, u1, u2]
-        # the signed solid angle (van Oosterom and Strackee), for the winding number
-        solid += 2.0 * math.atan2(det, 1.0 + (Uv[i0, 0] * Uv[i1, 0] + Uv[i0, 1] * Uv[i1, 1] + Uv[i0, 2] * Uv[i1, 2])
-                                  + (Uv[i1, 0] * Uv[i2, 0] + Uv[i1, 1] * Uv[i2, 1] + Uv[i1, 2] * Uv[i2, 2])
-                                  + (Uv[i2, 0] * Uv[i0, 0] + Uv[i2, 1] * Uv[i0, 1] + Uv[i2, 2] * Uv[i0, 2]))
+        # The signed solid angle (van Oosterom and Strackee), for the winding number. A point
+        # on the triangle itself (up to rounding: det about 0 with the triangle around the
+        # point) makes its sign a matter of rounding: the point goes to the full check
+        # (require_inside), and if that accepts it, its weights are the triangle's
+        # barycentric coordinates, the limit of PMVC at the cage (the triangle's 1 / rho
+        # outweighs the rest of the sphere).
+        den = 1.0 + (Uv[i0, 0] * Uv[i1, 0] + Uv[i0, 1] * Uv[i1, 1] + Uv[i0, 2] * Uv[i1, 2]) \
+            + (Uv[i1, 0] * Uv[i2, 0] + Uv[i1, 1] * Uv[i2, 1] + Uv[i1, 2] * Uv[i2, 2]) \
+            + (Uv[i2, 0] * Uv[i0, 0] + Uv[i2, 1] * Uv[i0, 1] + Uv[i2, 2] * Uv[i0, 2])
+        if abs(det) > ON_TRIANGLE_DET or den > 0.0:
+            solid += 2.0 * math.atan2(det, den)
+        elif on < 0:
+            on = j
         s.dist[j] = ct[j] - (Nt[j, 0] * o[0] + Nt[j, 1] * o[1] + Nt[j, 2] * o[2])   # > 0 front
         facing = 1 if orientation * det > IN_PLANE_EPS else (-1 if orientation * det < -IN_PLANE_EPS else 0)
         if facing * s.dist[j] <= 0.0:  # seen edge-on (det and plane disagree: rounding)
@@ -1357,6 +1317,9 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
             backs += 1
     for v in range(nv):
         row[v] = 0.0
+    if on >= 0:
+        _barycentric(Wv, F, on, Nt, row)
+        return True, np.nan
     fronts = _candidates(F, Uv, Nt, s, backs)
     if fronts < 0:
         return False, orientation * solid / (4.0 * math.pi)
@@ -1396,40 +1359,44 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     return True, orientation * solid / (4.0 * math.pi)
 
 
-_ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs backs cands H "
-                                            "m mh Xs pieces other corners counts inner outer fronts ax ncand meet nd Cb fc3 code fr buf kc need")
+_ExactScratch = namedtuple("_ExactScratch", "Wv Uv dv theta sin_t normal facing dist mt G axis cs nd backs "
+                                            "fronts ax fr ncand meet cands H need code Cb "
+                                            "pieces counts corners inner outer buf kc mh Xs")
 
 
 @njit(**_JIT)
 def _exact_scratch(nv, t, e):
-    """Scratch for one thread of the exact kernel: per vertex Wv, Uv, Xs (m, 3), dv (m,),
-    beyond (m,) bool; per edge theta, sin_t (e,), normal (e, 3); per triangle facing,
-    dist, backs (t,), mean vector mt (t, 3), edge normals G (t, 3, 3), cone axis (t, 3) and
-    cs (t, 2), plane normal over distance nd (t, 3); per front (compacted) fronts, ncand
-    (t,), meet (t,) bool, ax (26, t) its cone, nd, corners and edge normals as rows,
-    fc3 (3, t) its corner indices, cands (t, MAX_CANDIDATES) and H (t, MAX_CANDIDATES, 3)
-    its candidates; m, mh (3,), Cb (3, 3); the pieces of one front triangle (pieces,
-    other, counts, corners, inner, outer)."""
+    """Scratch for one thread of the exact kernel.
+
+    Per vertex: Wv, Uv (m, 3), dv (m,). Per edge: theta, sin_t (e,), normal (e, 3). Per
+    triangle: facing, dist (t,), mean vector mt (t, 3), unit inward edge normals G (t, 3,
+    3), cone axis (t, 3) and cs (t, 2), plane normal over distance nd (t, 3), the backs
+    (t,). Per front (compacted): fronts (t,), its cone as rows ax (5, t), its corners and
+    edge normals fr (t, 18), ncand (t,), meet (t,) bool, and its candidates cands, need
+    (t, MAX_CANDIDATES) and H (t, MAX_CANDIDATES, 3). One back's vertex codes, code
+    (m,), and corners Cb (3, 3). The shadows on one front: pieces (MAX_PIECES,
+    MAX_CORNERS, 3) and counts (3, MAX_PIECES); clipping: corners, inner, outer
+    (MAX_CORNERS, 3); a union: buf (2, MAX_PIECES, MAX_CORNERS, 3), kc (2, MAX_PIECES);
+    mh (3,); Xs (m, 3) for the linear precision."""
     return _ExactScratch(np.empty((nv, 3)), np.empty((nv, 3)), np.empty(nv), np.empty(e), np.empty(e),
                          np.empty((e, 3)), np.empty(t, dtype=np.int64), np.empty(t), np.empty((t, 3)),
-                         np.empty((t, 3, 3)), np.empty((t, 3)), np.empty((t, 2)), np.empty(t, dtype=np.int64),
+                         np.empty((t, 3, 3)), np.empty((t, 3)), np.empty((t, 2)), np.empty((t, 3)),
+                         np.empty(t, dtype=np.int64),
+                         np.empty(t, dtype=np.int64), np.empty((5, t)), np.empty((t, 18)),
+                         np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_),
                          np.empty((t, MAX_CANDIDATES), dtype=np.int64), np.empty((t, MAX_CANDIDATES, 3)),
-                         np.empty(3), np.empty(3),
-                         np.empty((nv, 3)), np.empty((MAX_PIECES, MAX_CORNERS, 3)),
-                         np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
-                         np.empty((3, MAX_PIECES), dtype=np.int64), np.empty((MAX_CORNERS, 3)),
-                         np.empty((MAX_CORNERS, 3)), np.empty(t, dtype=np.int64), np.empty((26, t)),
-                         np.empty(t, dtype=np.int64), np.empty(t, dtype=np.bool_), np.empty((t, 3)),
-                         np.empty((3, 3)), np.empty((3, t), dtype=np.int64),
-                         np.empty(nv, dtype=np.int64), np.empty((t, 18)),
+                         np.empty((t, MAX_CANDIDATES), dtype=np.int64), np.empty(nv, dtype=np.int64),
+                         np.empty((3, 3)),
+                         np.empty((MAX_PIECES, MAX_CORNERS, 3)), np.empty((3, MAX_PIECES), dtype=np.int64),
+                         np.empty((MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)), np.empty((MAX_CORNERS, 3)),
                          np.empty((2, MAX_PIECES, MAX_CORNERS, 3)), np.empty((2, MAX_PIECES), dtype=np.int64),
-                         np.empty((t, MAX_CANDIDATES), dtype=np.int64))
+                         np.empty(3), np.empty((nv, 3)))
 
 
 @njit(parallel=True, **_JIT)
 def _exact_kernel(P, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, workers, W, ok, wn):
-    """Fill W (n, m) and ok (n,) (False: the point needs the fallback); each thread takes
-    a contiguous share of the points P (n, 3)."""
+    """Fill W (n, m), ok (n,) (False: the point needs the fallback) and the winding
+    numbers wn (n,); each thread takes a contiguous share of the points P (n, 3)."""
     n, nv, t = P.shape[0], V.shape[0], F.shape[0]
     for k in prange(workers):
         s = _exact_scratch(nv, t, edges.shape[0])

@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from cagelab import CageError, box_cage, icosphere_cage
 from cagelab.fast import pmvc as fast_pmvc
 from cagelab.fast.mvc import mean_value_coordinates_fast
+from cagelab.geometry.inside import winding_number
 from cagelab.fast.pmvc import (corrected_positive_mean_value_coordinates_fast,
                                exact_positive_mean_value_coordinates_fast, positive_mean_value_coordinates_fast)
 
@@ -205,9 +206,10 @@ EXACT_TOL = 1e-12
 
 @pytest.mark.parametrize("name", list(CAGES))
 def test_exact_equal_to_the_reference(ref, name):
-    """The fast path sums the shadows where they cannot overlap and subtracts them piece by
-    piece where they can; the reference always subtracts: the same regions, 1e-12, at
-    interior points and points 1e-3 to 1e-12 of the size from the faces."""
+    """The fast path sums the shadows where they cannot overlap and, where they can, each
+    shadow minus the earlier ones; the reference subtracts every shadow from the whole
+    front: the same regions, 1e-12, at interior points and points 1e-3 to 1e-12 of the
+    size from the faces."""
     V, F = CAGES[name]
     P = hard_points(V, F)[:8 if name == "ant" else None]
     W = exact_positive_mean_value_coordinates_fast(P, V, F)
@@ -263,6 +265,31 @@ def test_exact_threads_orientation_and_errors():
         exact_positive_mean_value_coordinates_fast([[50.0, 0, 0]], V, F)
     with pytest.raises(ValueError, match="threads must be between"):
         exact_positive_mean_value_coordinates_fast(P, V, F, threads=0)
+
+
+@pytest.mark.parametrize("name", ["box", "L", "ant"])
+def test_exact_points_on_or_outside_the_cage(name):
+    """The kernel checks the points by its own winding number; a point outside, on a
+    vertex, an edge or a face goes to the full check (require_inside), whose message names
+    the first bad point. A point on the cage that it accepts (its winding number is above
+    1/2 by rounding, e.g. on the ant's tilted faces) gets the barycentric coordinates of
+    its triangle, PMVC's limit there, as the cube map gives."""
+    V, F = CAGES[name]
+    P = inside_points(V, F, 5, seed=81)
+    a, b, c = F[7]
+    for where, bad, weights in (("vertex", V[a], {a: 1.0}), ("edge", (V[a] + V[b]) / 2, {a: 0.5, b: 0.5}),
+                                ("face", V[F[7]].mean(0), {a: 1 / 3, b: 1 / 3, c: 1 / 3}),
+                                ("outside", V.max(0) + 1.0, None)):
+        Q = np.vstack([P[:3], bad, P[3:]])
+        if weights is None or winding_number(bad[None], V, F)[0] <= 0.5:
+            with pytest.raises(CageError, match=r"1 of 6 point\(s\) are not inside the cage, first point 3 "):
+                exact_positive_mean_value_coordinates_fast(Q, V, F)
+        else:
+            W = exact_positive_mean_value_coordinates_fast(Q, V, F)
+            expected = np.zeros(len(V))
+            expected[list(weights)] = list(weights.values())
+            assert np.abs(W[3] - expected).max() < 1e-9, where
+            assert np.abs(W[3] - positive_mean_value_coordinates_fast(bad[None], V, F)[0]).max() < 1e-9, where
 
 
 def test_triangle_neighbours():
