@@ -594,6 +594,30 @@ def hidden_mean_vector(f, backs, U, nd, sign):
     return hidden, len(pieces)
 
 
+#: A point whose unit directions to a triangle's corners have a triple product below this
+#: (about its distance to the plane over theirs), with the triangle around it, lies on the
+#: triangle: rounding alone puts a face's centroid 1e-15 off its plane.
+ON_TRIANGLE_DET = 1e-14
+
+
+def _on_triangle(det, U):
+    """The first triangle the point lies on, or -1: the triple product det (t,) of its unit
+    directions U (t, 3, 3) to the corners about 0 and the triangle around the point (the
+    solid-angle formula's denominator, 1 plus the corners' cosines, not positive; a
+    corner at the point makes both NaN)."""
+    den = 1.0 + np.einsum("tx,tx->t", U[:, 0], U[:, 1]) + np.einsum("tx,tx->t", U[:, 1], U[:, 2]) \
+        + np.einsum("tx,tx->t", U[:, 2], U[:, 0])
+    on = np.flatnonzero(~((np.abs(det) > ON_TRIANGLE_DET) | (den > 0.0)))
+    return int(on[0]) if len(on) else -1
+
+
+def _barycentric(E, n):
+    """(3,) barycentric coordinates of the point in the triangle with corners E (3, 3)
+    relative to it, projected along the unit normal n (3,); clamped at 0."""
+    lam = np.maximum(np.cross(E[[1, 2, 0]], E[[2, 0, 1]]) @ n, 0.0)
+    return lam / lam.sum()
+
+
 def exact_positive_mean_value_coordinates(P, V, F):
     """Positive mean value coordinates in closed form: every front triangle's weights for
     the directions in which it is the first hit, with no sampling.
@@ -605,7 +629,8 @@ def exact_positive_mean_value_coordinates(P, V, F):
     are set to zero; where something is hidden the weights are tilted back to reproduce
     linear functions exactly (:func:`_restore_linear_precision`, a change of rounding size);
     last, they are normalised. From inside a convex cage nothing is hidden: MVC, to
-    rounding.
+    rounding. A point on a triangle (that the inside check lets through by rounding) gets
+    the triangle's barycentric coordinates, the limit of PMVC there.
 
     Parameters
     ----------
@@ -639,6 +664,11 @@ def exact_positive_mean_value_coordinates(P, V, F):
         U = E / np.sqrt(np.einsum("tkx,tkx->tk", E, E))[..., None]
         dist = np.einsum("tx,tx->t", E[:, 0], N)                  # > 0: eta on the inner side
         det = orientation * spherical_determinant(U)
+        on = _on_triangle(det, U)
+        if on >= 0:                   # on the cage: PMVC's limit, the barycentric coordinates
+            W[p] = 0.0
+            W[p, F[on]] = _barycentric(E[on], N[on])
+            continue
         facing = np.where(det > IN_PLANE_EPS, 1, np.where(det < -IN_PLANE_EPS, -1, 0))
         facing[facing * dist <= 0.0] = 0                          # edge-on, up to rounding
         nd = N / np.where(facing != 0, dist, 1.0)[:, None]

@@ -268,12 +268,12 @@ def test_exact_threads_orientation_and_errors():
 
 
 @pytest.mark.parametrize("name", ["box", "L", "ant"])
-def test_exact_points_on_or_outside_the_cage(name):
+def test_exact_points_on_or_outside_the_cage(ref, name):
     """The kernel checks the points by its own winding number; a point outside, on a
     vertex, an edge or a face goes to the full check (require_inside), whose message names
     the first bad point. A point on the cage that it accepts (its winding number is above
     1/2 by rounding, e.g. on the ant's tilted faces) gets the barycentric coordinates of
-    its triangle, PMVC's limit there, as the cube map gives."""
+    its triangle, PMVC's limit there, as the cube map gives; and so does the reference."""
     V, F = CAGES[name]
     P = inside_points(V, F, 5, seed=81)
     a, b, c = F[7]
@@ -290,6 +290,8 @@ def test_exact_points_on_or_outside_the_cage(name):
             expected[list(weights)] = list(weights.values())
             assert np.abs(W[3] - expected).max() < 1e-9, where
             assert np.abs(W[3] - positive_mean_value_coordinates_fast(bad[None], V, F)[0]).max() < 1e-9, where
+            assert np.abs(W - ref.exact_positive_mean_value_coordinates(Q, V, F)).max() < EXACT_TOL, where
+    assert fast_pmvc.ON_TRIANGLE_DET == ref.ON_TRIANGLE_DET
 
 
 def test_triangle_neighbours():
