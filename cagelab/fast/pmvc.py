@@ -861,6 +861,11 @@ def corrected_positive_mean_value_coordinates_fast(P, V, F, resolution=CORRECTIO
 # winding number that checks the points comes from the kernel's own solid angles instead of
 # a second pass over all triangles.
 
+#: A front whose visible part has a mean vector below VISIBLE_EPS times its whole one is
+#: all hidden: the rest is the rounding of its shadows' mean vectors (or slivers thinner
+#: than CLIP_EPS), and it gets no weight, as in the reference.
+VISIBLE_EPS = 1e-13
+
 #: Pieces of one front triangle, corners of one piece and back triangles that may hide one
 #: front triangle the compiled kernel has room for; a point that needs more (none of the
 #: ant's 30,000 benchmark points does) is computed by the sampled corrected method instead.
@@ -1327,6 +1332,12 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     for i in range(fronts):
         count = s.ncand[i]
         if count > 0:
+            whole = False
+            for q in range(count):    # f inside all four half-spaces of one back: all hidden
+                whole |= s.need[i, q] == 0
+            if whole:
+                s.ncand[i] = -1
+                continue
             f = s.fronts[i]
             mh = s.mh
             mh[0] = mh[1] = mh[2] = 0.0
@@ -1342,8 +1353,11 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
             else:
                 for q in range(shadows):
                     _polygon_mean_vector(s.pieces, q, s.counts[0, q], sign, mh)
+            whole = max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2]))
             for x in range(3):
                 s.mt[f, x] -= mh[x]
+            if max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2])) <= VISIBLE_EPS * whole:
+                s.ncand[i] = -1           # all hidden: what is left is the shadows' rounding
     _front_weights(F, Wv, s.fronts, fronts, s.ncand, s.mt, row)
     if backs > 0:
         # The pieces tile the visible directions up to rounding; restore sum w_i (v_i - o) = 0.

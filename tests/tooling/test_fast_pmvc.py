@@ -216,6 +216,17 @@ def test_exact_equal_to_the_reference(ref, name):
     assert np.abs(W - ref.exact_positive_mean_value_coordinates(P, V, F)).max() < EXACT_TOL
 
 
+def test_exact_zero_where_the_reference_is(ref):
+    """A vertex whose triangles are all hidden gets exactly 0, not the rounding left over
+    by its shadows: the same zeros as the reference (up to fronts that the two see as
+    hidden or as a sliver thinner than CLIP_EPS)."""
+    V, F = CAGES["ant"]
+    P = inside_points(V, F, 60, seed=82)
+    W, R = exact_positive_mean_value_coordinates_fast(P, V, F), ref.exact_positive_mean_value_coordinates(P, V, F)
+    assert (R == 0).mean() > 0.05
+    assert ((W == 0) == (R == 0)).mean() > 0.995
+
+
 def test_exact_is_mvc_on_convex_cages():
     for name in ("box", "bar", "tetrahedron"):
         V, F = CAGES[name]
