@@ -1332,10 +1332,10 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     for i in range(fronts):
         count = s.ncand[i]
         if count > 0:
-            whole = False
+            covered = False
             for q in range(count):    # f inside all four half-spaces of one back: all hidden
-                whole |= s.need[i, q] == 0
-            if whole:
+                covered |= s.need[i, q] == 0
+            if covered:
                 s.ncand[i] = -1
                 continue
             f = s.fronts[i]
@@ -1353,10 +1353,10 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
             else:
                 for q in range(shadows):
                     _polygon_mean_vector(s.pieces, q, s.counts[0, q], sign, mh)
-            whole = max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2]))
+            full = max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2]))
             for x in range(3):
                 s.mt[f, x] -= mh[x]
-            if max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2])) <= VISIBLE_EPS * whole:
+            if max(abs(s.mt[f, 0]), abs(s.mt[f, 1]), abs(s.mt[f, 2])) <= VISIBLE_EPS * full:
                 s.ncand[i] = -1           # all hidden: what is left is the shadows' rounding
     _front_weights(F, Wv, s.fronts, fronts, s.ncand, s.mt, row)
     if backs > 0:
