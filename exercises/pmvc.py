@@ -54,7 +54,7 @@ from cagelab.geometry.inside import require_inside
 from cagelab.geometry.validate import CageError, as_cage, as_points, cage_scale, signed_volume
 
 # Chapter 1's closed form, from the same implementation directory (yours, in exercises/).
-from mvc import IN_PLANE_EPS, spherical_determinant, triangle_angles, triangle_weights
+from mvc import IN_PLANE_EPS, mean_value_coordinates, spherical_determinant, triangle_angles, triangle_weights
 
 #: Default cube-map resolution: 32 x 32 pixels per face, 6144 rays per point.
 RESOLUTION = 32
@@ -611,13 +611,6 @@ def _on_triangle(det, U):
     return int(on[0]) if len(on) else -1
 
 
-def _barycentric(E, n):
-    """(3,) barycentric coordinates of the point in the triangle with corners E (3, 3)
-    relative to it, projected along the unit normal n (3,); clamped at 0."""
-    lam = np.maximum(np.cross(E[[1, 2, 0]], E[[2, 0, 1]]) @ n, 0.0)
-    return lam / lam.sum()
-
-
 def exact_positive_mean_value_coordinates(P, V, F):
     """Positive mean value coordinates in closed form: every front triangle's weights for
     the directions in which it is the first hit, with no sampling.
@@ -629,8 +622,8 @@ def exact_positive_mean_value_coordinates(P, V, F):
     are set to zero; where something is hidden the weights are tilted back to reproduce
     linear functions exactly (:func:`_restore_linear_precision`, a change of rounding size);
     last, they are normalised. From inside a convex cage nothing is hidden: MVC, to
-    rounding. A point on a triangle (that the inside check lets through by rounding) gets
-    the triangle's barycentric coordinates, the limit of PMVC there.
+    rounding. A point on a triangle or a vertex (that the inside check lets through by
+    rounding) gets chapter 1's weights there, the interpolation that is PMVC's limit.
 
     Parameters
     ----------
@@ -665,9 +658,8 @@ def exact_positive_mean_value_coordinates(P, V, F):
         dist = np.einsum("tx,tx->t", E[:, 0], N)                  # > 0: eta on the inner side
         det = orientation * spherical_determinant(U)
         on = _on_triangle(det, U)
-        if on >= 0:                   # on the cage: PMVC's limit, the barycentric coordinates
-            W[p] = 0.0
-            W[p, F[on]] = _barycentric(E[on], N[on])
+        if on >= 0:                   # on the cage: chapter 1's interpolation, PMVC's limit
+            W[p] = mean_value_coordinates(eta[None], V, F)[0]
             continue
         facing = np.where(det > IN_PLANE_EPS, 1, np.where(det < -IN_PLANE_EPS, -1, 0))
         facing[facing * dist <= 0.0] = 0                          # edge-on, up to rounding

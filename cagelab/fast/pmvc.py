@@ -1248,28 +1248,11 @@ def _front_weights(F, Wv, fronts, k, ncand, mt, row):
 
 
 @njit(**_JIT)
-def _barycentric(Wv, F, j, Nt, row):
-    """row (m,) = the barycentric coordinates, on triangle j, of the point (corners Wv
-    (m, 3) relative to it) projected on the triangle's plane (unit normal Nt[j]),
-    clamped at 0."""
-    n = Nt[j]
-    lam = np.empty(3)
-    for c in range(3):
-        a, b = Wv[F[j, (c + 1) % 3]], Wv[F[j, (c + 2) % 3]]
-        lam[c] = (a[1] * b[2] - a[2] * b[1]) * n[0] + (a[2] * b[0] - a[0] * b[2]) * n[1] \
-            + (a[0] * b[1] - a[1] * b[0]) * n[2]
-    lam = np.maximum(lam, 0.0)
-    lam /= lam.sum()
-    for c in range(3):
-        row[F[j, c]] += lam[c]
-
-
-@njit(**_JIT)
 def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientation, size, s, row):
     """One point's exact PMVC into row (m,). Returns (ok, w): ok False when the scratch
     ``s`` was too small (the caller then uses the sampled method for this point), w the
-    point's winding number from the same solid angles (1 inside; NaN for a point on a
-    triangle or a vertex).
+    point's winding number from the same solid angles (1 inside; NaN, and nothing in
+    row, for a point on a triangle or a vertex).
 
     adjacent (t, 3): the triangles across each triangle's edges; Nt (t, 3) unit outward
     normals of the triangles' planes, ct (t,) their offsets (``x . Nt = ct`` on the
@@ -1287,10 +1270,9 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
                                 + Uv[i0, 2] * s.normal[e0, 2])                     # det[u0, u1, u2]
         # The signed solid angle (van Oosterom and Strackee), for the winding number. A point
         # on the triangle itself (up to rounding: det about 0 with the triangle around the
-        # point) makes its sign a matter of rounding: the point goes to the full check
-        # (require_inside), and if that accepts it, its weights are the triangle's
-        # barycentric coordinates, the limit of PMVC at the cage (the triangle's 1 / rho
-        # outweighs the rest of the sphere).
+        # point; NaN at a corner) makes its sign a matter of rounding: the point goes to the
+        # full check (require_inside), and if that accepts it, the caller gives it chapter
+        # 1's weights on the cage, the interpolation that is PMVC's limit there too.
         den = 1.0 + (Uv[i0, 0] * Uv[i1, 0] + Uv[i0, 1] * Uv[i1, 1] + Uv[i0, 2] * Uv[i1, 2]) \
             + (Uv[i1, 0] * Uv[i2, 0] + Uv[i1, 1] * Uv[i2, 1] + Uv[i1, 2] * Uv[i2, 2]) \
             + (Uv[i2, 0] * Uv[i0, 0] + Uv[i2, 1] * Uv[i0, 1] + Uv[i2, 2] * Uv[i0, 2])
@@ -1323,7 +1305,6 @@ def _exact_point(o, V, F, adjacent, edges, tri_edges, tri_sign, Nt, ct, orientat
     for v in range(nv):
         row[v] = 0.0
     if on >= 0:
-        _barycentric(Wv, F, on, Nt, row)
         return True, np.nan
     fronts = _candidates(F, Uv, Nt, s, backs)
     if fronts < 0:
@@ -1480,6 +1461,9 @@ def exact_positive_mean_value_coordinates_fast(P, V, F, threads=None):
         # at a vertex) sends all points to the full check, which names the first bad one.
         if not (np.abs(wn - 1.0) <= 1e-6).all():
             require_inside(P, V, F, "Positive mean value coordinates")
+        on_cage = np.isnan(wn)
+        if on_cage.any():             # let through by rounding: MVC's interpolation there
+            W[on_cage] = mean_value_coordinates_fast(P[on_cage], V, F, threads=threads)
         if not ok.all():
             W[~ok] = corrected_positive_mean_value_coordinates_fast(P[~ok], V, F, threads=threads)
     return W
